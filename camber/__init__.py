@@ -1,0 +1,42 @@
+"""camber: ground-vehicle dynamics from symbols to optimal control.
+
+The front door.  ``camber.symbolic`` derives equations with SymPy, ``camber.codegen`` compiles and
+simulates them with CasADi, ``camber.ocp`` builds optimisation problems on them.  The names below
+are re-exported lazily, so ``import camber.symbolic`` never loads CasADi.
+
+>>> import camber
+>>> model = camber.model("quarter_car")                 # symbolic: M(q) u' = f
+>>> cm, hit = camber.compiled("quarter_car")            # CasADi Functions, cached on disk
+>>> result = camber.simulate(cm, t, {"z_r": road})      # named time series
+"""
+
+from __future__ import annotations
+
+from importlib import import_module
+
+__version__ = "0.1.0"
+
+_EXPORTS = {
+    "CamberError": "camber.symbolic.errors",
+    "Model": "camber.symbolic.model",
+    "ParameterSet": "camber.symbolic.parameters",
+    "model": "camber.models",
+    "compiled": "camber.models",
+    "model_names": "camber.models",
+    "compile_model": "camber.codegen.compiled",
+    "CompiledModel": "camber.codegen.compiled",
+    "simulate": "camber.codegen.simulate",
+    "SimulationResult": "camber.codegen.simulate",
+    "road": "camber.codegen",
+    "maneuver_inputs": "camber.maneuvers",
+    "MANEUVERS": "camber.maneuvers",
+}
+
+__all__ = ["__version__", *_EXPORTS]
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        module = import_module(_EXPORTS[name])
+        return getattr(module, name) if name != "road" else import_module("camber.codegen.road")
+    raise AttributeError(f"module 'camber' has no attribute '{name}'")

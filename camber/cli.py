@@ -1,0 +1,175 @@
+"""camber's command line (names are stable: see DESIGN.md, "Command line").
+
+    camber --version
+    camber models
+    camber derive MODEL [--method M] [--params FILE] [--latex FILE] [--force]
+    camber simulate MODEL --maneuver NAME [--speed M_S] [--duration S] [--params FILE]
+                    [--method M] [--integrator I] [--dt S] --out DIR [--force]
+    camber demo [--out DIR] [--force]
+
+Bad input ends with one line on stderr naming the file, key or value, and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from camber import __version__
+from camber.symbolic.errors import CamberError
+
+
+def _progress(msg: str) -> None:
+    print(f"[camber] {msg}", file=sys.stderr, flush=True)
+
+
+def _outputs_free(out: Path, names, force: bool) -> None:
+    """Refuse to overwrite any of ``names`` in ``out`` unless ``force``."""
+    clash = [n for n in names if (out / n).exists()]
+    if clash and not force:
+        raise CamberError(f"{out / clash[0]}: exists; use --force to overwrite")
+
+
+def cmd_models(args) -> int:
+    from camber.models import describe_models
+
+    print(f"{'model':<14}{'DOF':>4}  description")
+    for name, dof, text in describe_models():
+        print(f"{name:<14}{dof:>4}  {text}")
+    return 0
+
+
+def cmd_derive(args) -> int:
+    from camber.codegen.files import atomic_write
+    from camber.models import model
+
+    if args.latex:
+        _outputs_free(Path(args.latex).parent, [Path(args.latex).name], args.force)
+    t0 = time.perf_counter()
+    m = model(args.model, args.params, method=args.method)
+    print(m)
+    print(f"  derived in {time.perf_counter() - t0:.3f} s")
+    if args.latex:
+        with atomic_write(args.latex, force=args.force) as fh:
+            fh.write(m.latex())
+        print(f"  LaTeX written to {args.latex}")
+    return 0
+
+
+def cmd_simulate(args) -> int:
+    import numpy as np
+
+    from camber.codegen.files import atomic_write
+    from camber.codegen.simulate import simulate
+    from camber.maneuvers import MANEUVERS, maneuver_inputs
+    from camber.models import compiled
+
+    from camber.codegen.integrators import METHODS
+    from camber.models import model_names
+    from camber.symbolic.errors import one_of
+
+    # validate every name before the (possibly slow) derivation
+    if args.model not in model_names():
+        raise one_of("model", args.model, model_names())
+    if args.maneuver not in MANEUVERS:
+        raise one_of("manoeuvre", args.maneuver, MANEUVERS)
+    if args.integrator not in METHODS:
+        raise one_of("integration method", args.integrator, METHODS)
+    out = Path(args.out)
+    files = ["simulation.csv", "simulation.png", "summary.txt"]
+    _outputs_free(out, files, args.force)
+    if args.dt <= 0:
+        raise CamberError(f"--dt: must be positive, got {args.dt}")
+    _progress(f"model {args.model}: deriving and compiling (cached after the first run)")
+    cm, hit = compiled(args.model, args.params, method=args.method)
+    inputs, duration = maneuver_inputs(cm, args.maneuver, args.speed, args.duration)
+    t = np.linspace(0.0, duration, int(round(duration / args.dt)) + 1)
+    _progress(f"simulating '{args.maneuver}' for {duration:g} s ({args.integrator}, dt {args.dt:g} s)")
+    t0 = time.perf_counter()
+    res = simulate(cm, t, inputs, method=args.integrator)
+    wall = time.perf_counter() - t0
+    out.mkdir(parents=True, exist_ok=True)
+    res.to_csv(out / "simulation.csv", force=args.force)
+    lines = [f"model {cm.name} ({'cached' if hit else 'compiled now'}), manoeuvre '{args.maneuver}': "
+             f"{MANEUVERS[args.maneuver].description}",
+             f"speed {args.speed:g} m/s, {duration:g} s simulated in {wall:.3f} s wall ({args.integrator})",
+             f"{'signal':<30}{'min':>14}{'max':>14}{'rms(dev)':>14}  unit"]
+    for name in res.groups["states"] + res.groups["outputs"]:
+        v = res[name]
+        lines.append(f"{name:<30}{v.min():>14.6g}{v.max():>14.6g}{np.std(v):>14.6g}  {res.units.get(name, '')}")
+    summary = "\n".join(lines) + "\n"
+    with atomic_write(out / "summary.txt", force=args.force) as fh:
+        fh.write(summary)
+    print(summary, end="")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    fig = res.plot(title=f"{cm.name}: {args.maneuver} at {args.speed:g} m/s")
+    with atomic_write(out / "simulation.png", "wb", force=args.force) as fh:
+        fig.savefig(fh, format="png", dpi=110)
+    print(f"wrote {out / 'simulation.csv'}, {out / 'simulation.png'}, {out / 'summary.txt'}")
+    return 0
+
+
+def cmd_demo(args) -> int:
+    from camber.demo import run_demo
+
+    run_demo(Path(args.out), force=args.force, progress=_progress)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from camber.maneuvers import MANEUVERS
+
+    p = argparse.ArgumentParser(prog="camber", description="Ground-vehicle dynamics: derive, compile, simulate.")
+    p.add_argument("--version", action="version", version=f"camber {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    s = sub.add_parser("models", help="list the bundled models and their degrees of freedom")
+    s.set_defaults(func=cmd_models)
+
+    s = sub.add_parser("derive", help="derive a model's equations and print them")
+    s.add_argument("model")
+    s.add_argument("--method", default="lagrange", help="lagrange (default) or newton-euler")
+    s.add_argument("--params", help="parameter set (TOML) replacing the bundled one")
+    s.add_argument("--latex", help="also write the equations as LaTeX to this file")
+    s.add_argument("--force", action="store_true", help="overwrite existing output")
+    s.set_defaults(func=cmd_derive)
+
+    s = sub.add_parser("simulate", help="simulate a manoeuvre; write CSV, PNG and a summary")
+    s.add_argument("model")
+    s.add_argument("--maneuver", required=True, help="one of: " + ", ".join(MANEUVERS))
+    s.add_argument("--speed", type=float, default=10.0, help="forward speed [m/s] (default 10)")
+    s.add_argument("--duration", type=float, help="simulated time [s] (default: the manoeuvre's)")
+    s.add_argument("--dt", type=float, default=1e-3, help="output sample and RK4 step [s] (default 0.001)")
+    s.add_argument("--params", help="parameter set (TOML) replacing the bundled one")
+    s.add_argument("--method", default="lagrange", help="equation formulation: lagrange or newton-euler")
+    s.add_argument("--integrator", default="rk4", help="rk4 (default), semi-implicit, euler or cvodes")
+    s.add_argument("--out", required=True, help="output directory")
+    s.add_argument("--force", action="store_true", help="overwrite existing output")
+    s.set_defaults(func=cmd_simulate)
+
+    s = sub.add_parser("demo", help="the main job on bundled defaults; writes DIR/report.md")
+    s.add_argument("--out", default="camber-demo", help="output directory (default camber-demo/)")
+    s.add_argument("--force", action="store_true", help="overwrite existing output")
+    s.set_defaults(func=cmd_demo)
+    return p
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 0
+    try:
+        return args.func(args)
+    except CamberError as exc:
+        print(f"camber: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Bundled data: parameter sets (params/*.toml), and later tyre files and test data."""

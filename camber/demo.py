@@ -1,0 +1,158 @@
+"""``camber demo``: the main job on bundled defaults, written up in ``DIR/report.md``.
+
+For now (issue 2): derive the quarter car both ways and check they agree, compile it (cached),
+read its natural frequencies and static deflections off the linearisation, simulate a bump and
+an ISO 8608 random road, and run the half car over the same bump.  Every figure and number goes
+into the report; the run takes a few seconds.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from camber.codegen.files import atomic_write
+from camber.codegen.simulate import simulate
+from camber.maneuvers import maneuver_inputs
+from camber.models import compiled, model
+
+__all__ = ["run_demo"]
+
+FILES = ["report.md", "quarter_car_equations.tex", "quarter_car_bump.png", "quarter_car_random_road.png",
+         "quarter_car_bump.csv", "half_car_bump.png"]
+
+
+def _modes(A: np.ndarray) -> list[tuple[float, float, float]]:
+    """(modal frequency |lambda|/2pi [Hz], damped frequency Im/2pi [Hz], damping ratio) of each
+    oscillatory mode of A, lowest first."""
+    ev = np.linalg.eigvals(A)
+    ev = ev[ev.imag > 1e-9]
+    return sorted((abs(l) / (2 * np.pi), l.imag / (2 * np.pi), -l.real / abs(l)) for l in ev)
+
+
+def _save_plot(result, path: Path, names, title: str, force: bool) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = result.plot(names, title=title)
+    with atomic_write(path, "wb", force=force) as fh:
+        fig.savefig(fh, format="png", dpi=100)
+    plt.close(fig)
+
+
+def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = print) -> Path:
+    """Run the demo into directory ``out``; return the path of the report."""
+    out = Path(out)
+    clash = [f for f in FILES if (out / f).exists()]
+    if clash and not force:
+        from camber.symbolic.errors import CamberError
+
+        raise CamberError(f"{out / clash[0]}: exists; use --force to overwrite")
+    out.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
+    lines = ["# camber demo", ""]
+
+    # 1. derive -------------------------------------------------------------------------------
+    progress("1/4 deriving the quarter car (Lagrange and Newton-Euler)")
+    t0 = time.perf_counter()
+    qc = model("quarter_car")
+    t_derive = time.perf_counter() - t0
+    qc_ne = model("quarter_car", method="newton-euler")
+    rng = np.random.default_rng(1)
+    x = qc.static_equilibrium() + rng.normal(0, 0.01, 4)
+    A_l, _ = qc.linearize(x, [0.01, 100.0])
+    A_n, _ = qc_ne.linearize(x, [0.01, 100.0])
+    agree = float(np.max(np.abs(A_l - A_n)))
+    with atomic_write(out / "quarter_car_equations.tex", force=force) as fh:
+        fh.write(qc.latex())
+    counts = qc.operation_counts()
+    lines += ["## 1. Quarter car: derivation", "",
+              f"Mihon et al. (2018), seed 001: m_s = 320 kg, m_u = 42 kg, k_t = 225 kN/m, c_s = 2750 N s/m; "
+              f"k_s = 25 kN/m chosen (the seed gives none).", "",
+              "```", str(qc), "```", "",
+              f"Derived in {t_derive:.3f} s. Lagrange (energies, Rayleigh dissipation, virtual work) and "
+              f"Newton-Euler give linearisations that differ by at most {agree:.2e} at a random state. "
+              f"Operations: {counts}. LaTeX: `quarter_car_equations.tex`.", ""]
+
+    # 2. compile and linearise -------------------------------------------------------------------
+    progress("2/4 compiling (CasADi) and linearising about static equilibrium")
+    t0 = time.perf_counter()
+    cm, hit = compiled("quarter_car")
+    t_compile = time.perf_counter() - t0
+    p = dict(zip(cm.parameter_names, cm.defaults))
+    x_eq = cm.static_equilibrium()
+    A, _ = cm.linearize(x_eq)
+    modes = _modes(A)
+    tyre_static = p["k_t"] * -x_eq[1]
+    w2 = np.roots([p["m_s"] * p["m_u"], -(p["k_s"] * p["m_u"] + (p["k_s"] + p["k_t"]) * p["m_s"]), p["k_s"] * p["k_t"]])
+    f_undamped = sorted(np.sqrt(w2) / (2 * np.pi))
+    lines += ["## 2. Compiled model, static equilibrium, modes", "",
+              f"Compiled {'(from the on-disk cache)' if hit else '(first run; cached for the next)'} in "
+              f"{t_compile:.3f} s; right-hand side {cm.info.get('rhs_instructions')} CasADi instructions.", "",
+              "| quantity | camber | closed form |", "|---|---|---|",
+              f"| tyre static deflection [mm] | {-x_eq[1] * 1e3:.3f} | (m_s+m_u) g / k_t = "
+              f"{(p['m_s'] + p['m_u']) * p['g'] / p['k_t'] * 1e3:.3f} |",
+              f"| suspension static deflection [mm] | {(x_eq[1] - x_eq[0]) * 1e3:.3f} | m_s g / k_s = "
+              f"{p['m_s'] * p['g'] / p['k_s'] * 1e3:.3f} |",
+              f"| static tyre load [N] | {tyre_static:.1f} | (m_s+m_u) g = {(p['m_s'] + p['m_u']) * p['g']:.1f} |",
+              f"| body mode: modal / damped frequency [Hz], damping ratio | {modes[0][0]:.3f} / {modes[0][1]:.3f}, "
+              f"{modes[0][2]:.3f} | undamped (c_s = 0) {f_undamped[0]:.3f} Hz; digest §1.8: 1.39 Hz, 0.43 |",
+              f"| wheel-hop mode: modal / damped frequency [Hz], damping ratio | {modes[1][0]:.3f} / {modes[1][1]:.3f}, "
+              f"{modes[1][2]:.3f} | undamped (c_s = 0) {f_undamped[1]:.3f} Hz; digest §1.8: 11.75 Hz, 0.45 |", ""]
+
+    # 3. simulate ------------------------------------------------------------------------------
+    progress("3/4 simulating a bump at 10 m/s and an ISO 8608 class C road at 20 m/s")
+    inputs, T = maneuver_inputs(cm, "bump", 10.0)
+    t = np.linspace(0, T, int(T / 1e-3) + 1)
+    t0 = time.perf_counter()
+    bump = simulate(cm, t, inputs)
+    t_bump = time.perf_counter() - t0
+    bump.to_csv(out / "quarter_car_bump.csv", force=force)
+    names = ["z_s", "z_u", "road_height", "body_acceleration", "tyre_load", "suspension_deflection"]
+    _save_plot(bump, out / "quarter_car_bump.png", names, "Quarter car: 80 mm bump at 10 m/s", force)
+    inputs, T = maneuver_inputs(cm, "random-road", 20.0, 10.0)
+    t = np.linspace(0, T, int(T / 1e-3) + 1)
+    t0 = time.perf_counter()
+    rr = simulate(cm, t, inputs)
+    t_rr = time.perf_counter() - t0
+    _save_plot(rr, out / "quarter_car_random_road.png", names,
+               "Quarter car: ISO 8608 class C road at 20 m/s", force)
+    rms_acc = float(np.sqrt(np.mean(rr["body_acceleration"] ** 2)))
+    dyn_load = float(np.std(rr["tyre_load"]) / tyre_static)
+    lines += ["## 3. Simulation (RK4, 1 ms step)", "",
+              f"Bump, 3 s simulated in {t_bump:.3f} s: peak tyre load {bump['tyre_load'].max():.0f} N "
+              f"({bump['tyre_load'].max() / tyre_static:.2f} x static), minimum {bump['tyre_load'].min():.0f} N"
+              f"{' (the wheel leaves the road)' if bump['tyre_load'].min() <= 0 else ''}, peak body acceleration "
+              f"{np.abs(bump['body_acceleration']).max():.2f} m/s^2.", "",
+              "![bump](quarter_car_bump.png)", "",
+              f"ISO 8608 class C road, 10 s simulated in {t_rr:.3f} s: RMS body acceleration {rms_acc:.3f} m/s^2, "
+              f"dynamic tyre load coefficient (std / static) {dyn_load:.3f}, suspension travel range "
+              f"{np.ptp(rr['suspension_deflection']) * 1e3:.1f} mm.", "",
+              "![random road](quarter_car_random_road.png)", ""]
+
+    # 4. half car ------------------------------------------------------------------------------
+    progress("4/4 half car over the same bump")
+    hc, _ = compiled("half_car")
+    inputs, T = maneuver_inputs(hc, "bump", 10.0)
+    t = np.linspace(0, T, int(T / 1e-3) + 1)
+    half = simulate(hc, t, inputs)
+    _save_plot(half, out / "half_car_bump.png",
+               ["z", "theta", "front_tyre_load", "rear_tyre_load", "body_acceleration", "pitch_acceleration"],
+               "Half car: 80 mm bump at 10 m/s", force)
+    ph = dict(zip(hc.parameter_names, hc.defaults))
+    lines += ["## 4. Half car", "",
+              f"Body bounce and pitch over two wheels (a = {ph['a']} m, b = {ph['b']} m); the rear wheel meets the "
+              f"bump {(ph['a'] + ph['b']) / 10.0:.2f} s after the front. Peak pitch {np.abs(half['theta']).max() * 180 / np.pi:.2f} deg, "
+              f"peak front/rear tyre loads {half['front_tyre_load'].max():.0f} / {half['rear_tyre_load'].max():.0f} N.", "",
+              "![half car](half_car_bump.png)", "",
+              f"Total demo time {time.perf_counter() - t_start:.1f} s.", ""]
+    report = out / "report.md"
+    with atomic_write(report, force=force) as fh:
+        fh.write("\n".join(lines))
+    progress(f"wrote {report}")
+    return report

@@ -1,0 +1,94 @@
+"""The front door to the bundled models: build, compile (cached) and describe them by name."""
+
+from __future__ import annotations
+
+import hashlib
+from importlib import metadata
+from pathlib import Path
+
+import sympy
+
+from camber.codegen.cache import cached
+from camber.codegen.compiled import CompiledModel, compile_model
+from camber.symbolic.errors import CamberError, one_of
+from camber.symbolic.mechanics import METHODS
+from camber.symbolic.model import Model
+from camber.symbolic.parameters import ParameterSet
+from camber.symbolic.vehicles import MODELS, build
+
+__all__ = ["model", "compiled", "model_names", "load_parameters", "describe_models"]
+
+
+def model_names() -> list[str]:
+    """Names of the bundled models."""
+    return list(MODELS)
+
+
+def load_parameters(path: str | Path | None) -> ParameterSet | None:
+    """A parameter set from a TOML file (``None`` passes through: use the bundled set)."""
+    if path is None:
+        return None
+    path = Path(path)
+    if not path.is_file():
+        raise CamberError(f"{path}: parameter file not found")
+    return ParameterSet.from_toml(path)
+
+
+def model(name: str, parameters: ParameterSet | str | Path | None = None, method: str = "lagrange") -> Model:
+    """Derive the symbolic model ``name``.
+
+    Parameters
+    ----------
+    name : str
+        One of :func:`model_names`.
+    parameters : ParameterSet or path, optional
+        Parameter set (default the bundled one for the model).
+    method : {'lagrange', 'newton-euler'}
+    """
+    if not isinstance(parameters, ParameterSet):
+        parameters = load_parameters(parameters)
+    return build(name, parameters, method=method)
+
+
+def _source_digest() -> str:
+    """Hash of the code that derives and compiles models: a change invalidates cached models."""
+    import camber.codegen as codegen
+    import camber.symbolic as symbolic
+
+    h = hashlib.sha256()
+    for pkg in (symbolic, codegen):
+        for f in sorted(Path(pkg.__file__).parent.rglob("*.py")):
+            h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def compiled(name: str, parameters: ParameterSet | str | Path | None = None,
+             method: str = "lagrange") -> tuple[CompiledModel, bool]:
+    """The compiled model ``name``, from the on-disk cache when the same description was compiled before.
+
+    The key hashes the model name, method, parameter set and the source of ``camber.symbolic`` and
+    ``camber.codegen``, so a hit skips both derivation and compilation.
+
+    Returns
+    -------
+    (CompiledModel, bool)
+        The model and whether it came from the cache.
+    """
+    if name not in MODELS:
+        raise one_of("model", name, MODELS)
+    if method not in METHODS:
+        raise one_of("method", method, METHODS)
+    if not isinstance(parameters, ParameterSet):
+        parameters = load_parameters(parameters)
+    ptext = parameters.to_toml() if parameters is not None else "<bundled>"
+    try:
+        version = metadata.version("camber")
+    except metadata.PackageNotFoundError:  # pragma: no cover - running from a source tree
+        version = "source"
+    key = "|".join([name, method, ptext, _source_digest(), version, sympy.__version__])
+    return cached("model", key, lambda: compile_model(build(name, parameters, method=method)))
+
+
+def describe_models() -> list[tuple[str, int, str]]:
+    """(name, degrees of freedom, description) for every bundled model."""
+    return [(name, dof, text) for name, (_, dof, text) in MODELS.items()]

@@ -1,0 +1,223 @@
+"""A compiled model: the symbolic equations as CasADi Functions.
+
+``compile_model(model)`` translates M, f, q' and the outputs of a
+:class:`~camber.symbolic.model.Model` to CasADi SX with one joint common-subexpression pass and
+builds named Functions (all with inputs ``x``, ``u``, ``p``):
+
+* ``rhs``: x' = (q', u') with u' from ``casadi.solve(M, f)`` (M is never inverted symbolically);
+* ``jac_x``, ``jac_u``: d(x')/dx and d(x')/du;
+* ``outputs``: the model's named outputs (accelerations substituted from the same solve);
+* ``mass_matrix``, ``forcing``, and ``contact_forcing`` (f with unilateral elements in contact,
+  for the static-equilibrium start).
+
+A :class:`CompiledModel` carries the names, units and default parameter values with it, so it can
+be saved, loaded and simulated without the symbolic model (see :mod:`.cache`).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping
+
+import casadi as ca
+import numpy as np
+import sympy as sp
+
+from camber.symbolic.errors import CamberError, one_of
+from camber.symbolic.model import Model
+
+from .translate import to_casadi
+
+__all__ = ["CompiledModel", "compile_model"]
+
+_FUNCTIONS = ("rhs", "jac_x", "jac_u", "outputs", "mass_matrix", "forcing", "contact_forcing")
+
+
+@dataclass
+class CompiledModel:
+    """CasADi Functions of a model with its names, units and defaults.
+
+    Attributes
+    ----------
+    name : str
+    state_names, input_names, parameter_names, output_names : list of str
+    n_coordinates : int
+        Number of coordinates q (the first states); the rest are speeds u.
+    defaults : numpy.ndarray
+        Default parameter values (SI), :attr:`parameter_names` order.
+    units : dict
+        SI unit per state, input and output name.
+    functions : dict of casadi.Function
+        ``rhs``, ``jac_x``, ``jac_u``, ``outputs``, ``mass_matrix``, ``forcing``, ``contact_forcing``.
+    info : dict
+        Operation counts and the fingerprint of the symbolic expressions.
+    """
+
+    name: str
+    state_names: list
+    input_names: list
+    parameter_names: list
+    output_names: list
+    n_coordinates: int
+    defaults: np.ndarray
+    units: dict
+    functions: dict
+    info: dict = field(default_factory=dict)
+
+    # --- conveniences ----------------------------------------------------------------------------
+    @property
+    def rhs(self) -> ca.Function:
+        return self.functions["rhs"]
+
+    @property
+    def jac_x(self) -> ca.Function:
+        return self.functions["jac_x"]
+
+    @property
+    def jac_u(self) -> ca.Function:
+        return self.functions["jac_u"]
+
+    @property
+    def outputs(self) -> ca.Function:
+        return self.functions["outputs"]
+
+    @property
+    def n_states(self) -> int:
+        return len(self.state_names)
+
+    @property
+    def n_inputs(self) -> int:
+        return len(self.input_names)
+
+    @property
+    def n_params(self) -> int:
+        return len(self.parameter_names)
+
+    def parameter_vector(self, params=None) -> np.ndarray:
+        """Parameter vector: defaults updated by a ``{name: SI value}`` mapping, or an array as given."""
+        if params is None:
+            return self.defaults.copy()
+        if isinstance(params, Mapping):
+            p = self.defaults.copy()
+            for k, v in params.items():
+                if k not in self.parameter_names:
+                    raise one_of(f"parameter of model '{self.name}'", k, self.parameter_names)
+                p[self.parameter_names.index(k)] = float(v)
+            return p
+        p = np.asarray(params, float).ravel()
+        if p.size != self.n_params:
+            raise CamberError(f"model '{self.name}': expected {self.n_params} parameters "
+                              f"({', '.join(self.parameter_names)}), got {p.size}")
+        return p
+
+    def evaluate(self, function: str, x, u=None, p=None) -> np.ndarray:
+        """Evaluate one of :attr:`functions` at a single point; returns a NumPy array."""
+        if function not in self.functions:
+            raise one_of("compiled function", function, self.functions)
+        u = np.zeros(self.n_inputs) if u is None else u
+        return np.array(self.functions[function](x, u, self.parameter_vector(p))).squeeze()
+
+    def linearize(self, x, u=None, p=None) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B) = (d(x')/dx, d(x')/du) at a point, from CasADi's exact Jacobians."""
+        A = np.atleast_2d(self.evaluate("jac_x", x, u, p))
+        B = np.array(self.functions["jac_u"](x, np.zeros(self.n_inputs) if u is None else u,
+                                             self.parameter_vector(p))).reshape(self.n_states, self.n_inputs)
+        return A.reshape(self.n_states, self.n_states), B
+
+    def static_equilibrium(self, u=None, p=None, tol: float = 1e-10) -> np.ndarray:
+        """States at rest with the forcing zero (Newton on the coordinates), as a state vector.
+
+        The start is the equilibrium with unilateral contacts held closed (``contact_forcing``), so
+        slack tyres at the zero state do not stall the iteration.
+        """
+        nq = self.n_coordinates
+        u = np.zeros(self.n_inputs) if u is None else np.asarray(u, float)
+        p = self.parameter_vector(p)
+        qs = ca.SX.sym("q", nq)
+        x_sx = ca.vertcat(qs, ca.DM.zeros(self.n_states - nq))
+        q = np.zeros(nq)
+        for which in ("contact_forcing", "forcing"):
+            f_sx = self.functions[which](x_sx, u, p)
+            fj = ca.Function("fj", [qs], [f_sx, ca.jacobian(f_sx, qs)])
+            for _ in range(100):
+                f, J = (np.array(v) for v in fj(q))
+                step = np.linalg.lstsq(J, -f.ravel(), rcond=None)[0]
+                q = q + step
+                if np.max(np.abs(step)) < tol * (1 + np.max(np.abs(q))):
+                    break
+            else:
+                raise CamberError(f"model '{self.name}': static equilibrium did not converge")
+        return np.concatenate([q, np.zeros(self.n_states - nq)])
+
+    # --- persistence -----------------------------------------------------------------------------
+    def save(self, directory: str | Path) -> None:
+        """Write ``meta.json`` and one ``<function>.casadi`` file per Function into ``directory``."""
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        for name, fn in self.functions.items():
+            fn.save(str(d / f"{name}.casadi"))
+        meta = {"name": self.name, "state_names": self.state_names, "input_names": self.input_names,
+                "parameter_names": self.parameter_names, "output_names": self.output_names,
+                "n_coordinates": self.n_coordinates, "defaults": self.defaults.tolist(),
+                "units": self.units, "info": self.info}
+        (d / "meta.json").write_text(json.dumps(meta, indent=1))
+
+    @classmethod
+    def load(cls, directory: str | Path) -> "CompiledModel":
+        """Read a model written by :meth:`save`."""
+        d = Path(directory)
+        meta = json.loads((d / "meta.json").read_text())
+        functions = {n: ca.Function.load(str(d / f"{n}.casadi")) for n in _FUNCTIONS}
+        return cls(meta["name"], meta["state_names"], meta["input_names"], meta["parameter_names"],
+                   meta["output_names"], meta["n_coordinates"], np.array(meta["defaults"], float),
+                   meta["units"], functions, meta.get("info", {}))
+
+
+def compile_model(model: Model, *, cse: bool = True) -> CompiledModel:
+    """Translate a symbolic model into CasADi Functions (no caching; see :func:`.cache.compiled`).
+
+    Parameters
+    ----------
+    model : Model
+    cse : bool
+        Joint common-subexpression elimination of M, f, q' and the outputs before translation.
+
+    Returns
+    -------
+    CompiledModel
+    """
+    nx, nu, npar, nv = len(model.states), len(model.inputs), len(model.parameter_names), len(model.speeds)
+    x = ca.SX.sym("x", nx)
+    u = ca.SX.sym("u", nu)
+    p = ca.SX.sym("p", npar)
+    acc = ca.SX.sym("acc", nv)
+    symbols = {s: x[i] for i, s in enumerate(model.states)}
+    symbols.update({s: u[i] for i, s in enumerate(model.inputs)})
+    symbols.update({s: p[i] for i, s in enumerate(model.parameter_symbols)})
+    symbols.update({s: acc[i] for i, s in enumerate(model.accelerations)})
+    M, f, qdot, y = model.expressions()
+    contact = f.replace(lambda e: isinstance(e, sp.Piecewise), lambda e: e.args[0][0])
+    M_sx, f_sx, qdot_sx, y_sx, fc_sx = to_casadi([M, f, qdot, y, contact], symbols, cse=cse)
+    a = ca.solve(M_sx, f_sx)
+    xdot = ca.vertcat(qdot_sx, a)
+    y_sx = ca.substitute(y_sx, acc, a) if y.shape[0] else ca.SX(0, 1)
+    io = (["x", "u", "p"],)
+    functions = {
+        "rhs": ca.Function("rhs", [x, u, p], [xdot], *io, ["xdot"]),
+        "jac_x": ca.Function("jac_x", [x, u, p], [ca.jacobian(xdot, x)], *io, ["A"]),
+        "jac_u": ca.Function("jac_u", [x, u, p], [ca.jacobian(xdot, u)], *io, ["B"]),
+        "outputs": ca.Function("outputs", [x, u, p], [y_sx], *io, ["y"]),
+        "mass_matrix": ca.Function("mass_matrix", [x, u, p], [M_sx], *io, ["M"]),
+        "forcing": ca.Function("forcing", [x, u, p], [f_sx], *io, ["f"]),
+        "contact_forcing": ca.Function("contact_forcing", [x, u, p], [fc_sx], *io, ["f"]),
+    }
+    counts = model.operation_counts()
+    info = {"fingerprint": model.fingerprint(), "method": model.method, "description": model.description,
+            "ops_before_cse": counts.before_cse, "ops_after_cse": counts.after_cse,
+            "rhs_instructions": int(functions["rhs"].n_instructions())}
+    units = {k: v for k, v in model.units.items()}
+    return CompiledModel(model.name, model.state_names, model.input_names, model.parameter_names,
+                         model.output_names, len(model.coordinates), model.parameter_values(), units,
+                         functions, info)

@@ -1,0 +1,1 @@
+"""camber.ocp: fitting, identification and manoeuvre synthesis (built in later issues)."""

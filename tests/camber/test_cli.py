@@ -1,0 +1,123 @@
+"""The command line: names from DESIGN.md, outputs written, bad input as one-line errors."""
+
+import csv
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from camber.cli import main
+
+QC_TOML = (
+    "[set]\nname='qc'\n[parameters]\n"
+    "m_s={value=%s,unit='kg'}\nm_u={value=42.0,unit='kg'}\nk_s={value=25.0,unit='N/mm'}\n"
+    "c_s={value=2750.0,unit='N*s/m'}\nk_t={value=225000.0,unit='N/m'}\n%s"
+)
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_version_via_console_script():
+    out = subprocess.run([sys.executable, "-m", "camber.cli", "--version"], capture_output=True, text=True)
+    assert out.returncode == 0 and out.stdout.startswith("camber 0.")
+
+
+def test_models_lists_models_with_dof(capsys):
+    code, out, _ = run(capsys, "models")
+    assert code == 0
+    rows = {line.split()[0]: int(line.split()[1]) for line in out.splitlines()[1:]}
+    assert rows == {"quarter_car": 2, "half_car": 4}
+
+
+def test_derive_prints_equations_and_writes_latex(capsys, tmp_path):
+    tex = tmp_path / "qc.tex"
+    code, out, _ = run(capsys, "derive", "quarter_car", "--latex", str(tex))
+    assert code == 0
+    assert "zddot_s" in out and "operations before CSE" in out
+    assert tex.read_text().startswith("\\begin{align}") and "\\ddot{z}_{s}" in tex.read_text()
+    # refuses to overwrite without --force
+    code, _, err = run(capsys, "derive", "quarter_car", "--latex", str(tex))
+    assert code == 2 and "exists" in err and str(tex) in err
+    assert run(capsys, "derive", "quarter_car", "--latex", str(tex), "--force")[0] == 0
+
+
+def test_simulate_writes_csv_png_summary(capsys, tmp_path):
+    out = tmp_path / "sim"
+    code, stdout, err = run(capsys, "simulate", "quarter_car", "--maneuver", "bump", "--speed", "10",
+                            "--duration", "2", "--out", str(out))
+    assert code == 0, err
+    with open(out / "simulation.csv") as fh:
+        rows = list(csv.reader(fh))
+    header = rows[0]
+    assert header[:3] == ["t", "z_s", "z_u"] and "tyre_load" in header
+    data = np.array(rows[1:], float)
+    assert data.shape[0] == 2001 and np.isclose(data[-1, 0], 2.0)
+    # the road in the CSV is the bump seen at 10 m/s: 80 mm peak, reached at x = 6 m, t = 0.6 s
+    road = data[:, header.index("road_height")]
+    assert np.isclose(road.max(), 0.08) and np.isclose(data[np.argmax(road), 0], 0.6)
+    assert (out / "simulation.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "tyre_load" in (out / "summary.txt").read_text()
+    code, _, err = run(capsys, "simulate", "quarter_car", "--maneuver", "bump", "--out", str(out))
+    assert code == 2 and "exists; use --force" in err
+
+
+def test_simulate_half_car_rear_wheel_sees_road_a_wheelbase_later(capsys, tmp_path):
+    code, _, err = run(capsys, "simulate", "half_car", "--maneuver", "bump", "--speed", "10",
+                       "--out", str(tmp_path / "h"))
+    assert code == 0, err
+    with open(tmp_path / "h" / "simulation.csv") as fh:
+        rows = list(csv.reader(fh))
+    data = np.array(rows[1:], float)
+    t = data[:, 0]
+    zf, zr = data[:, rows[0].index("z_rf")], data[:, rows[0].index("z_rr")]
+    delay = t[np.argmax(zr)] - t[np.argmax(zf)]
+    assert np.isclose(delay, (1.2 + 1.4) / 10.0, atol=1e-3)   # bundled a + b = 2.6 m
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["derive", "no_such_car"], "unknown model 'no_such_car'; valid: half_car, quarter_car"),
+    (["simulate", "quarter_car", "--maneuver", "jump", "--out", "x"], "unknown manoeuvre 'jump'; valid:"),
+    (["simulate", "half_car", "--maneuver", "bench", "--out", "x"], "needs a bench actuator input"),
+    (["simulate", "quarter_car", "--maneuver", "bump", "--speed", "-3", "--out", "x"], "--speed"),
+    (["derive", "quarter_car", "--method", "hamilton"], "unknown method 'hamilton'"),
+    (["simulate", "quarter_car", "--maneuver", "bump", "--integrator", "leapfrog", "--out", "x"],
+     "unknown integration method 'leapfrog'"),
+])
+def test_bad_names_give_one_line_errors(capsys, tmp_path, monkeypatch, argv, needle):
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run(capsys, *argv)
+    assert code == 2
+    assert needle in err
+    errors = [line for line in err.splitlines() if not line.startswith("[camber]")]   # progress lines aside
+    assert len(errors) == 1 and errors[0].startswith("camber: error: ") and "Traceback" not in err
+
+
+def test_parameter_file_errors_name_the_key_and_file(capsys, tmp_path):
+    neg = tmp_path / "neg.toml"
+    neg.write_text(QC_TOML % ("-320.0", "g=9.81\n"))
+    code, _, err = run(capsys, "derive", "quarter_car", "--params", str(neg))
+    assert code == 2 and "m_s" in err and "neg.toml" in err and "positive" in err
+    missing = tmp_path / "missing.toml"
+    missing.write_text(QC_TOML % ("320.0", ""))
+    code, _, err = run(capsys, "derive", "quarter_car", "--params", str(missing))
+    assert code == 2 and "'g'" in err and "missing.toml" in err
+    code, _, err = run(capsys, "derive", "quarter_car", "--params", str(tmp_path / "nope.toml"))
+    assert code == 2 and "nope.toml" in err and "not found" in err
+
+
+def test_parameter_file_changes_the_simulation(capsys, tmp_path):
+    heavy = tmp_path / "heavy.toml"
+    heavy.write_text(QC_TOML % ("640.0", "g=9.81\n"))
+    out = tmp_path / "heavy"
+    code, _, err = run(capsys, "simulate", "quarter_car", "--maneuver", "bench-step", "--duration", "0.5",
+                       "--params", str(heavy), "--out", str(out))
+    assert code == 0, err
+    with open(out / "simulation.csv") as fh:
+        rows = list(csv.reader(fh))
+    tyre = float(rows[1][rows[0].index("tyre_load")])
+    assert np.isclose(tyre, (640.0 + 42.0) * 9.81)   # static load of the file's masses, its g

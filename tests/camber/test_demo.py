@@ -1,0 +1,23 @@
+"""`camber demo` runs end to end and its report states numbers that match closed forms."""
+
+import re
+
+from camber.cli import main
+
+
+def test_demo_writes_report_with_figures(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out)]) == 0
+    report = (out / "report.md").read_text()
+    for fig in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report):
+        assert (out / fig).read_bytes()[:4] == b"\x89PNG"
+    assert len(re.findall(r"!\[", report)) == 3
+    # the static tyre deflection row: camber's value equals the closed form to the printed digits
+    row = re.search(r"tyre static deflection \[mm\] \| ([\d.]+) \| .* = ([\d.]+)", report)
+    assert row and row.group(1) == row.group(2) == "15.778"
+    body = re.search(r"body mode: .*? \| ([\d.]+) /", report)
+    assert body and abs(float(body.group(1)) - 1.39) < 0.005        # digest §1.8, k_s = 25 kN/m
+    # second run refuses to overwrite, --force allows it
+    assert main(["demo", "--out", str(out)]) == 2
+    assert "exists" in capsys.readouterr().err
+    assert main(["demo", "--out", str(out), "--force"]) == 0
