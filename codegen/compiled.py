@@ -65,6 +65,7 @@ class CompiledModel:
     units: dict
     functions: dict
     info: dict = field(default_factory=dict)
+    memo: dict = field(default_factory=dict, repr=False, compare=False)  # lifted Functions, per run shape
 
     # --- conveniences ----------------------------------------------------------------------------
     @property

@@ -13,6 +13,7 @@ import csv
 from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
+import casadi as ca
 import numpy as np
 
 from camber.symbolic.errors import CamberError, one_of
@@ -193,19 +194,30 @@ def simulate(model: CompiledModel | Model, t, inputs: Mapping[str, Callable | np
     grid = _input_samples(cm, inputs, np.concatenate([tk, tk[:-1] + h / 2]), t)
     U, Umid = grid[:, : n + 1], grid[:, n + 1:]
     x_init = _initial_state(cm, x0, U[:, 0], p)
-    traj = trajectory_function(cm, method, n, **({"rtol": rtol, "atol": atol} if method == "cvodes" else {}))
-    X = np.array(traj(x_init, U[:, :-1], Umid, U[:, 1:], p, h))
-    X = np.column_stack([x_init, X])
+    options = {"rtol": rtol, "atol": atol} if method == "cvodes" else {}
+    key = (method, n, tuple(sorted(options.items())))
+    traj = cm.memo.get(key)
+    if traj is None:  # building the lifted Function costs more than a short simulation: keep it
+        traj = cm.memo[key] = trajectory_function(cm, method, n, **options)
+    # Stay in CasADi matrices between the two calls: NumPy <-> DM conversion of long arrays is slow.
+    Xdm = ca.horzcat(ca.DM(x_init), traj(x_init, U[:, :-1], Umid, U[:, 1:], p, h))
     stride = n // (t.size - 1)
-    X, U = X[:, ::stride], U[:, ::stride]
+    if stride > 1:
+        Xdm = Xdm[:, ::stride]
+    U = U[:, ::stride]
+    X = np.array(Xdm)
     if not np.all(np.isfinite(X)):
         raise CamberError(f"simulation of '{cm.name}' with '{method}' diverged (non-finite states); "
                           "reduce the time step or use 'semi-implicit' or 'cvodes'")
-    Y = np.array(cm.outputs.map(t.size)(X, U, np.tile(p[:, None], (1, t.size)))) if cm.output_names else None
+    Y = None
+    if cm.output_names:
+        omap = cm.memo.get(("outputs", t.size))
+        if omap is None:
+            omap = cm.memo[("outputs", t.size)] = cm.outputs.map(t.size)
+        Y = np.array(omap(Xdm, U, p)).reshape(len(cm.output_names), t.size)  # p broadcast by map
     data = {n_: X[i] for i, n_ in enumerate(cm.state_names)}
     data.update({n_: U[i] for i, n_ in enumerate(cm.input_names)})
     if Y is not None:
-        Y = Y.reshape(len(cm.output_names), t.size)
         data.update({n_: Y[i] for i, n_ in enumerate(cm.output_names)})
     groups = {"states": list(cm.state_names), "inputs": list(cm.input_names), "outputs": list(cm.output_names)}
     return SimulationResult(t, data, dict(cm.units), cm.name, method, groups)
