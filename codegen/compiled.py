@@ -27,6 +27,7 @@ import sympy as sp
 
 from camber.symbolic.errors import CamberError, one_of
 from camber.symbolic.model import Model
+from camber.symbolic.parameters import Parameter, ParameterSet
 
 from .translate import to_casadi
 
@@ -65,6 +66,7 @@ class CompiledModel:
     units: dict
     functions: dict
     info: dict = field(default_factory=dict)
+    parameter_units: list = field(default_factory=list)
     memo: dict = field(default_factory=dict, repr=False, compare=False)  # lifted Functions, per run shape
 
     # --- conveniences ----------------------------------------------------------------------------
@@ -97,7 +99,11 @@ class CompiledModel:
         return len(self.parameter_names)
 
     def parameter_vector(self, params=None) -> np.ndarray:
-        """Parameter vector: defaults updated by a ``{name: SI value}`` mapping, or an array as given."""
+        """Parameter vector: defaults updated by a ``{name: SI value}`` mapping, or an array as given.
+
+        Values are checked as a parameter file's are (finite; masses and inertias positive,
+        stiffnesses and dampings non-negative).
+        """
         if params is None:
             return self.defaults.copy()
         if isinstance(params, Mapping):
@@ -105,13 +111,16 @@ class CompiledModel:
             for k, v in params.items():
                 if k not in self.parameter_names:
                     raise one_of(f"parameter of model '{self.name}'", k, self.parameter_names)
-                p[self.parameter_names.index(k)] = float(v)
-            return p
-        p = np.asarray(params, float).ravel()
-        if p.size != self.n_params:
-            raise CamberError(f"model '{self.name}': expected {self.n_params} parameters "
-                              f"({', '.join(self.parameter_names)}), got {p.size}")
-        return p
+                p[self.parameter_names.index(k)] = v
+        else:
+            p = np.asarray(params, float).ravel()
+            if p.size != self.n_params:
+                raise CamberError(f"model '{self.name}': expected {self.n_params} parameters "
+                                  f"({', '.join(self.parameter_names)}), got {p.size}")
+        units = self.parameter_units or [None] * self.n_params
+        ParameterSet(self.name, [Parameter(n, v, u) for n, v, u in zip(self.parameter_names, p, units)],
+                     source="parameters given to simulate")
+        return np.asarray(p, float)
 
     def evaluate(self, function: str, x, u=None, p=None) -> np.ndarray:
         """Evaluate one of :attr:`functions` at a single point; returns a NumPy array."""
@@ -142,14 +151,19 @@ class CompiledModel:
         for which in ("contact_forcing", "forcing"):
             f_sx = self.functions[which](x_sx, u, p)
             fj = ca.Function("fj", [qs], [f_sx, ca.jacobian(f_sx, qs)])
+            scale = 1.0
             for _ in range(100):
                 f, J = (np.array(v) for v in fj(q))
+                scale = max(scale, float(np.max(np.abs(f))))
                 step = np.linalg.lstsq(J, -f.ravel(), rcond=None)[0]
                 q = q + step
                 if np.max(np.abs(step)) < tol * (1 + np.max(np.abs(q))):
                     break
-            else:
-                raise CamberError(f"model '{self.name}': static equilibrium did not converge")
+            residual = float(np.max(np.abs(np.array(fj(q)[0]))))
+            if residual > 1e-8 * scale:   # a flat (slack) region stalls Newton without solving f = 0
+                raise CamberError(f"model '{self.name}': no static equilibrium found for inputs "
+                                  f"{dict(zip(self.input_names, np.round(u, 6).tolist()))} "
+                                  f"(residual {residual:.3g}); give x0")
         return np.concatenate([q, np.zeros(self.n_states - nq)])
 
     # --- persistence -----------------------------------------------------------------------------
@@ -162,7 +176,7 @@ class CompiledModel:
         meta = {"name": self.name, "state_names": self.state_names, "input_names": self.input_names,
                 "parameter_names": self.parameter_names, "output_names": self.output_names,
                 "n_coordinates": self.n_coordinates, "defaults": self.defaults.tolist(),
-                "units": self.units, "info": self.info}
+                "units": self.units, "info": self.info, "parameter_units": self.parameter_units}
         (d / "meta.json").write_text(json.dumps(meta, indent=1))
 
     @classmethod
@@ -173,7 +187,7 @@ class CompiledModel:
         functions = {n: ca.Function.load(str(d / f"{n}.casadi")) for n in _FUNCTIONS}
         return cls(meta["name"], meta["state_names"], meta["input_names"], meta["parameter_names"],
                    meta["output_names"], meta["n_coordinates"], np.array(meta["defaults"], float),
-                   meta["units"], functions, meta.get("info", {}))
+                   meta["units"], functions, meta.get("info", {}), meta.get("parameter_units", []))
 
 
 def compile_model(model: Model, *, cse: bool = True) -> CompiledModel:
@@ -221,4 +235,4 @@ def compile_model(model: Model, *, cse: bool = True) -> CompiledModel:
     units = {k: v for k, v in model.units.items()}
     return CompiledModel(model.name, model.state_names, model.input_names, model.parameter_names,
                          model.output_names, len(model.coordinates), model.parameter_values(), units,
-                         functions, info)
+                         functions, info, [model.parameters[n].unit for n in model.parameter_names])

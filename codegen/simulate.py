@@ -144,6 +144,15 @@ def _initial_state(cm: CompiledModel, x0, u0: np.ndarray, p: np.ndarray) -> np.n
     return x
 
 
+def _memo(cm: CompiledModel, key, build):
+    """Keep the few most recent lifted Functions of a compiled model (they are costly to build)."""
+    if key not in cm.memo:
+        while len(cm.memo) >= 8:
+            cm.memo.pop(next(iter(cm.memo)))
+        cm.memo[key] = build()
+    return cm.memo[key]
+
+
 def simulate(model: CompiledModel | Model, t, inputs: Mapping[str, Callable | np.ndarray | float] | None = None,
              x0=None, params=None, method: str = "rk4", substeps: int = 1, rtol: float = 1e-10,
              atol: float = 1e-12) -> SimulationResult:
@@ -196,9 +205,7 @@ def simulate(model: CompiledModel | Model, t, inputs: Mapping[str, Callable | np
     x_init = _initial_state(cm, x0, U[:, 0], p)
     options = {"rtol": rtol, "atol": atol} if method == "cvodes" else {}
     key = (method, n, tuple(sorted(options.items())))
-    traj = cm.memo.get(key)
-    if traj is None:  # building the lifted Function costs more than a short simulation: keep it
-        traj = cm.memo[key] = trajectory_function(cm, method, n, **options)
+    traj = _memo(cm, key, lambda: trajectory_function(cm, method, n, **options))
     # Stay in CasADi matrices between the two calls: NumPy <-> DM conversion of long arrays is slow.
     Xdm = ca.horzcat(ca.DM(x_init), traj(x_init, U[:, :-1], Umid, U[:, 1:], p, h))
     stride = n // (t.size - 1)
@@ -211,9 +218,7 @@ def simulate(model: CompiledModel | Model, t, inputs: Mapping[str, Callable | np
                           "reduce the time step or use 'semi-implicit' or 'cvodes'")
     Y = None
     if cm.output_names:
-        omap = cm.memo.get(("outputs", t.size))
-        if omap is None:
-            omap = cm.memo[("outputs", t.size)] = cm.outputs.map(t.size)
+        omap = _memo(cm, ("outputs", t.size), lambda: cm.outputs.map(t.size))
         Y = np.array(omap(Xdm, U, p)).reshape(len(cm.output_names), t.size)  # p broadcast by map
     data = {n_: X[i] for i, n_ in enumerate(cm.state_names)}
     data.update({n_: U[i] for i, n_ in enumerate(cm.input_names)})
