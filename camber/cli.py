@@ -4,7 +4,7 @@
     camber models
     camber derive MODEL [--method M] [--params FILE] [--latex FILE] [--force]
     camber simulate MODEL --maneuver NAME [--speed M_S] [--duration S] [--params FILE]
-                    [--method M] [--integrator I] [--dt S] --out DIR [--force]
+                    [--set NAME=VALUE ...] [--method M] [--integrator I] [--dt S] --out DIR [--force]
     camber demo [--out DIR] [--force]
 
 Bad input ends with one line on stderr naming the file, key or value, and exit status 2.
@@ -30,6 +30,20 @@ def _outputs_free(out: Path, names, force: bool) -> None:
     clash = [n for n in names if (out / n).exists()]
     if clash and not force:
         raise CamberError(f"{out / clash[0]}: exists; use --force to overwrite")
+
+
+def _overrides(items) -> dict:
+    """``['k_s=30000', ...]`` -> ``{'k_s': 30000.0}``, with a one-line error for a malformed item."""
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        try:
+            if not sep or not name.strip():
+                raise ValueError
+            out[name.strip()] = float(value)
+        except ValueError:
+            raise CamberError(f"--set {item}: expected NAME=VALUE with a number, e.g. --set k_s=30000") from None
+    return out
 
 
 def cmd_models(args) -> int:
@@ -84,11 +98,13 @@ def cmd_simulate(args) -> int:
         raise CamberError(f"--dt: must be positive, got {args.dt}")
     _progress(f"model {args.model}: deriving and compiling (cached after the first run)")
     cm, hit = compiled(args.model, args.params, method=args.method)
-    inputs, duration = maneuver_inputs(cm, args.maneuver, args.speed, args.duration)
+    overrides = _overrides(args.set)
+    params = cm.parameter_vector(overrides)
+    inputs, duration = maneuver_inputs(cm, args.maneuver, args.speed, args.duration, params=overrides)
     t = np.linspace(0.0, duration, int(round(duration / args.dt)) + 1)
     _progress(f"simulating '{args.maneuver}' for {duration:g} s ({args.integrator}, dt {args.dt:g} s)")
     t0 = time.perf_counter()
-    res = simulate(cm, t, inputs, method=args.integrator)
+    res = simulate(cm, t, inputs, params=params, method=args.integrator)
     wall = time.perf_counter() - t0
     out.mkdir(parents=True, exist_ok=True)
     res.to_csv(out / "simulation.csv", force=args.force)
@@ -145,6 +161,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--duration", type=float, help="simulated time [s] (default: the manoeuvre's)")
     s.add_argument("--dt", type=float, default=1e-3, help="output sample and RK4 step [s] (default 0.001)")
     s.add_argument("--params", help="parameter set (TOML) replacing the bundled one")
+    s.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="override one parameter (SI value), e.g. --set k_s=30000; repeatable")
     s.add_argument("--method", default="lagrange", help="equation formulation: lagrange or newton-euler")
     s.add_argument("--integrator", default="rk4", help="rk4 (default), semi-implicit, euler or cvodes")
     s.add_argument("--out", required=True, help="output directory")

@@ -110,7 +110,7 @@ class CompiledModel:
             p = self.defaults.copy()
             for k, v in params.items():
                 if k not in self.parameter_names:
-                    raise one_of(f"parameter of model '{self.name}'", k, self.parameter_names)
+                    raise one_of("parameter", k, self.parameter_names, context=f"model '{self.name}'", sort=False)
                 p[self.parameter_names.index(k)] = v
         else:
             p = np.asarray(params, float).ravel()

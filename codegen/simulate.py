@@ -55,7 +55,7 @@ class SimulationResult:
         if name in ("t", "time"):
             return self.t
         if name not in self.data:
-            raise one_of(f"signal of the '{self.model}' simulation", name, self.data)
+            raise one_of("signal", name, self.data, context=f"simulation of '{self.model}'", sort=False)
         return self.data[name]
 
     @property
@@ -107,7 +107,7 @@ def _input_samples(cm: CompiledModel, inputs, times: np.ndarray, t_grid: np.ndar
     inputs = dict(inputs or {})
     for k in inputs:
         if k not in cm.input_names:
-            raise one_of(f"input of model '{cm.name}'", k, cm.input_names)
+            raise one_of("input", k, cm.input_names, context=f"model '{cm.name}'", sort=False)
     out = np.zeros((cm.n_inputs, times.size))
     for i, name in enumerate(cm.input_names):
         spec = inputs.get(name, 0.0)
@@ -135,7 +135,7 @@ def _initial_state(cm: CompiledModel, x0, u0: np.ndarray, p: np.ndarray) -> np.n
         x = cm.static_equilibrium(u0, p)
         for k, v in x0.items():
             if k not in cm.state_names:
-                raise one_of(f"state of model '{cm.name}'", k, cm.state_names)
+                raise one_of("state", k, cm.state_names, context=f"model '{cm.name}'", sort=False)
             x[cm.state_names.index(k)] = float(v)
         return x
     x = np.asarray(x0, float).ravel()

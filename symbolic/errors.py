@@ -13,7 +13,12 @@ class CamberError(ValueError):
     """Bad input to camber: the message names what was wrong and where."""
 
 
-def one_of(kind: str, name: str, valid) -> CamberError:
-    """Return a CamberError for an unknown *name* of some *kind*, listing the *valid* ones."""
-    valid = sorted(valid)
-    return CamberError(f"unknown {kind} '{name}'; valid: {', '.join(valid)}")
+def one_of(kind: str, name: str, valid, context: str = "", sort: bool = True) -> CamberError:
+    """Return a CamberError for an unknown *name* of some *kind*, listing the *valid* ones.
+
+    ``one_of("parameter", "k_x", names, context="model 'quarter_car'")`` reads
+    "model 'quarter_car': unknown parameter 'k_x'; valid: m_s, m_u, ...".
+    """
+    valid = sorted(valid) if sort else list(valid)
+    prefix = f"{context}: " if context else ""
+    return CamberError(f"{prefix}unknown {kind} '{name}'; valid: {', '.join(valid)}")

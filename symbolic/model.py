@@ -143,7 +143,7 @@ class Model:
         names = {"state": self.state_names, "input": self.input_names,
                  "parameter": self.parameter_names, "output": self.output_names}[kind]
         if name not in names:
-            raise one_of(f"{kind} of model '{self.name}'", name, names)
+            raise one_of(kind, name, names, context=f"model '{self.name}'", sort=False)
         return names.index(name)
 
     # --- expressions -----------------------------------------------------------------------------

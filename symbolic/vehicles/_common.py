@@ -7,7 +7,7 @@ from typing import Mapping
 
 import sympy as sp
 
-from ..errors import one_of
+from ..errors import CamberError, one_of
 from ..mechanics import METHODS
 from ..parameters import ParameterSet
 
@@ -28,6 +28,11 @@ def parameter_symbols(parameters: ParameterSet | None, model: str, required: Map
     """
     if parameters is None:
         parameters = bundled_parameters(model)
+    extra = [n for n in parameters if n not in required]
+    if extra:
+        origin = str(parameters.path) if parameters.path is not None else f"parameter set '{parameters.name}'"
+        raise CamberError(f"{origin}: unknown parameter{'s' if len(extra) > 1 else ''} "
+                          f"{', '.join(repr(n) for n in extra)} for model '{model}'; valid: {', '.join(required)}")
     parameters.require(required, where=f"model '{model}'")
     used = ParameterSet(parameters.name, [parameters[n] for n in required], source=parameters.source,
                         path=parameters.path)

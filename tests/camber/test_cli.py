@@ -121,3 +121,29 @@ def test_parameter_file_changes_the_simulation(capsys, tmp_path):
         rows = list(csv.reader(fh))
     tyre = float(rows[1][rows[0].index("tyre_load")])
     assert np.isclose(tyre, (640.0 + 42.0) * 9.81)   # static load of the file's masses, its g
+
+
+def test_set_overrides_a_parameter_and_rejects_unknown_names(capsys, tmp_path):
+    out = tmp_path / "stiff"
+    code, _, err = run(capsys, "simulate", "quarter_car", "--maneuver", "bench-step", "--duration", "0.2",
+                       "--set", "m_s=640", "--out", str(out))
+    assert code == 0, err
+    with open(out / "simulation.csv") as fh:
+        rows = list(csv.reader(fh))
+    assert np.isclose(float(rows[1][rows[0].index("tyre_load")]), (640.0 + 42.0) * 9.80665)
+    code, _, err = run(capsys, "simulate", "quarter_car", "--maneuver", "bump", "--set", "k_x=1",
+                       "--out", str(tmp_path / "x"))
+    assert code == 2 and "model 'quarter_car': unknown parameter 'k_x'; valid: m_s, m_u" in err and "k_s" in err
+    code, _, err = run(capsys, "simulate", "quarter_car", "--maneuver", "bump", "--set", "k_s",
+                       "--out", str(tmp_path / "y"))
+    assert code == 2 and "--set k_s: expected NAME=VALUE" in err
+    code, _, err = run(capsys, "simulate", "quarter_car", "--maneuver", "bump", "--set", "m_s=-1",
+                       "--out", str(tmp_path / "z"))
+    assert code == 2 and "'m_s' must be positive" in err
+
+
+def test_parameter_file_with_unknown_key_lists_valid_names(capsys, tmp_path):
+    extra = tmp_path / "extra.toml"
+    extra.write_text(QC_TOML % ("320.0", "g=9.81\nk_x=1.0\n"))
+    code, _, err = run(capsys, "derive", "quarter_car", "--params", str(extra))
+    assert code == 2 and "extra.toml" in err and "'k_x'" in err and "valid: m_s, m_u, k_s" in err

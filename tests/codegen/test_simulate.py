@@ -382,11 +382,11 @@ def test_initial_state_forms(qc):
 def test_interface_errors(qc):
     _, cm = qc
     t = np.linspace(0.0, 0.1, 11)
-    with pytest.raises(CamberError, match=r"unknown input .*'z_road'; valid: F_a, z_r"):
+    with pytest.raises(CamberError, match=r"unknown input .*'z_road'; valid: z_r, F_a"):
         simulate(cm, t, inputs={"z_road": 0.0})
     with pytest.raises(CamberError, match=r"unknown state .*'z_b'; valid: z_s, z_u, zdot_s, zdot_u"):
         simulate(cm, t, x0={"z_b": 0.0})
-    with pytest.raises(CamberError, match=r"unknown parameter .*'k_x'; valid: c_s, g, k_s, k_t, m_s, m_u"):
+    with pytest.raises(CamberError, match=r"unknown parameter .*'k_x'; valid: m_s, m_u, k_s, c_s, k_t, g"):
         simulate(cm, t, params={"k_x": 1.0})
     with pytest.raises(CamberError, match="uniform"):
         simulate(cm, np.array([0.0, 0.1, 0.25, 0.3]))
@@ -575,7 +575,7 @@ def test_result_access_and_plot(qc):
     assert r["t"] is r.t and r["time"] is r.t
     assert r.groups == {"states": cm.state_names, "inputs": cm.input_names, "outputs": cm.output_names}
     assert r.units["z_s"] == "m" and r.units["tyre_load"] == "N"
-    with pytest.raises(CamberError, match="unknown signal .*'z_x'; valid: F_a"):
+    with pytest.raises(CamberError, match="unknown signal .*'z_x'; valid: z_s, z_u"):
         r["z_x"]
     fig = r.plot()
     units = {cm.units[n] for n in cm.state_names + cm.output_names}
