@@ -2,8 +2,9 @@
 
 The symbolic layer derives equations of motion with SymPy; this module turns them into CasADi
 ``SX`` expressions that :mod:`casadi` can differentiate, compile and export.  The translation is
-exact: every SymPy node maps to the CasADi operation with the same meaning, and nothing is
-simplified, approximated or re-associated beyond what SymPy's own tree already says.
+exact: every SymPy node maps to the CasADi operation with the same meaning and the same operand
+order; nothing is simplified or approximated.  The one rearrangement is the one SymPy's printers
+make too: the negative powers in a product are collected into a single division, ``x*y/z**2``.
 
 Notes
 -----
@@ -34,7 +35,7 @@ __all__ = ["to_casadi", "count_operations", "count_operations_cse"]
 _NAN = float("nan")
 
 
-def _heaviside(x, h0=0.5):
+def _heaviside(x, h0):  # SymPy always stores H0 (default 1/2) as the second argument
     return casadi.if_else(x > 0, 1, casadi.if_else(x == 0, h0, 0))
 
 
@@ -69,7 +70,8 @@ _LOGIC = {
     sympy.ITE: casadi.if_else, sympy.Implies: lambda a, b: casadi.logic_or(casadi.logic_not(a), b),
 }
 _HANDLERS = {**_FUNCTIONS, **_LOGIC}
-_SUPPORTED = ", ".join(sorted([f.__name__ for f in _FUNCTIONS] + ["Piecewise", "sqrt"], key=str.lower))
+_SUPPORTED = ", ".join(
+    sorted([f.__name__ for f in _FUNCTIONS] + ["Piecewise", "sqrt"], key=str.lower))
 
 
 def _unsupported(expr) -> CamberError:
@@ -77,11 +79,12 @@ def _unsupported(expr) -> CamberError:
         name, kind = expr.func.__name__, "undefined function"
     else:
         name, kind = type(expr).__name__, "function"
-    return CamberError(f"cannot translate {kind} '{name}' to CasADi: supported functions are {_SUPPORTED}")
+    return CamberError(
+        f"cannot translate {kind} '{name}' to CasADi: supported functions are {_SUPPORTED}")
 
 
 def _is_denominator(factor) -> bool:
-    """True for a factor ``b**-n`` (numeric negative exponent) that belongs below the fraction bar."""
+    """True for a factor ``b**-n`` (numeric negative exponent): it goes below the fraction bar."""
     return factor.is_Pow and factor.exp.is_Number and factor.exp.is_negative
 
 
@@ -151,7 +154,8 @@ def _node(expr, memo, symbols):
     if isinstance(expr, sympy.Piecewise):
         out = casadi.SX(_NAN)
         for value, cond in reversed(expr.args):
-            out = memo[value] if cond is sympy.true else casadi.if_else(memo[cond], memo[value], out)
+            out = (memo[value] if cond is sympy.true
+                   else casadi.if_else(memo[cond], memo[value], out))
         return out
     if type(expr) in _HANDLERS:
         return _HANDLERS[type(expr)](*(memo[a] for a in expr.args))
@@ -220,15 +224,13 @@ def to_casadi(exprs, symbols: dict, *, cse: bool = True) -> list[casadi.SX]:
             memo[sym] = _translate(rhs, memo, symbols)
     out = []
     for e in exprs:
-        if isinstance(e, sympy.MatrixBase):
-            rows, cols = e.shape
-            sx = casadi.SX(rows, cols)
-            if rows and cols:
-                sx = casadi.vertcat(*[casadi.horzcat(*[_translate(e[i, j], memo, symbols)
-                                                       for j in range(cols)]) for i in range(rows)])
-            out.append(sx)
-        else:
+        if not isinstance(e, sympy.MatrixBase):
             out.append(_translate(e, memo, symbols))
+        elif 0 in e.shape:
+            out.append(casadi.SX(*e.shape))
+        else:
+            out.append(casadi.vertcat(*[casadi.horzcat(*[_translate(v, memo, symbols) for v in row])
+                                        for row in e.tolist()]))
     return out
 
 

@@ -91,11 +91,13 @@ def test_min_max_n_ary():
 
 
 @pytest.mark.parametrize("a, b", [(7, 3), (-7, 3), (7, -3), (-7, -3), (-6, 3), (-0.5, 2.5),
-                                  (5.5, -2), (-1e-20, 1.0), (0, -4), (6, -3), (-0.0, 2)])
+                                  (5.5, -2), (-1e-20, 1.0), (0, -4), (6, -3), (-0.0, 2),
+                                  (-7312.715117751976, 1.813590367009101)])
 def test_mod_is_floor_mod_like_sympy(a, b):
+    # the last pair: a - b*floor(a/b) is off by 1e-13 there; fmod-based floor-mod is exact
     f = compile_([sp.Mod(x, y)])
     got = value(f, [a, b, 0])
-    assert got == float(sp.Mod(sp.nsimplify(a), sp.nsimplify(b))) == a % b
+    assert got == float(sp.Mod(sp.Rational(a), sp.Rational(b))) == a % b
     if got != 0:  # the sign of a zero result (-0.0 vs 0.0) is not part of the contract
         assert math.copysign(1, got) == math.copysign(1, a % b)
 
@@ -110,7 +112,7 @@ def test_cse_same_values_and_fewer_instructions():
     with_cse, without = compile_(exprs, cse=True), compile_(exprs, cse=False)
     for p in RNG.uniform(-1, 1, size=(10, 3)).tolist():
         for k in range(len(exprs)):
-            assert np.allclose(with_cse(*p)[k], without(*p)[k], rtol=1e-12, atol=0)
+            assert np.allclose(with_cse(*p)[k].full(), without(*p)[k].full(), rtol=1e-12, atol=0)
     # the memo already shares the sin*cos products; cse also shares the 24-term sum itself
     assert with_cse.n_instructions() < 0.85 * without.n_instructions()
 
@@ -126,7 +128,7 @@ def test_matrix_keeps_shape_and_entries():
     out = to_casadi([m, x + 1], SX)
     assert out[0].shape == (2, 3) and out[1].shape == (1, 1)
     f = casadi.Function("f", ARGS, out)
-    got = np.array(f(0.5, 2.0, -3.0)[0])
+    got = f(0.5, 2.0, -3.0)[0].full()
     want = np.array(m.subs({x: 0.5, y: 2.0, z: -3.0}), dtype=float)
     np.testing.assert_allclose(got, want, rtol=1e-14)
     assert to_casadi(sp.zeros(0, 3), SX)[0].shape == (0, 3)
@@ -185,8 +187,10 @@ UNARY = [sp.sin, sp.cos, sp.tanh, sp.atan, sp.asinh, sp.exp, sp.Abs, sp.sign, sp
          lambda e: -e]
 BINARY = [sp.Add, sp.Mul, lambda a, b: a - b, lambda a, b: a / b, sp.atan2, sp.Min, sp.Max, sp.Mod,
           lambda a, b: sp.Abs(a) ** b, lambda a, b: sp.Piecewise((a, a > b), (b, True)),
-          lambda a, b: sp.Piecewise((a, sp.And(a <= 1, b > 0)), (-b, sp.Or(a > 2, b < -1)), (1, True))]
-leaves = st.sampled_from([x, y, z, x, y, z, sp.Integer(2), sp.Integer(-1), sp.Rational(1, 3), sp.pi])
+          lambda a, b: sp.Piecewise((a, sp.And(a <= 1, b > 0)), (-b, sp.Or(a > 2, b < -1)),
+                                    (1, True))]
+CONSTANTS = [sp.Integer(2), sp.Integer(-1), sp.Rational(1, 3), sp.pi]
+leaves = st.sampled_from([x, y, z, x, y, z, *CONSTANTS])
 
 
 def apply(f, *args):
@@ -204,7 +208,7 @@ trees = st.recursive(
         st.tuples(st.sampled_from(UNARY), kids).map(lambda t: apply(*t)),
         st.tuples(st.sampled_from(BINARY), kids, kids).map(lambda t: apply(*t))),
     max_leaves=8)
-floats = st.floats(-3, 3, allow_nan=False)
+floats = st.floats(-3, 3).map(lambda v: v + 0.0)  # no -0.0: SymPy has no signed zero
 FLOOR_MOD = lambda a, b: a % b  # noqa: E731
 
 
