@@ -5,6 +5,8 @@
     camber derive MODEL [--method M] [--params FILE] [--latex FILE] [--force]
     camber simulate MODEL --maneuver NAME [--speed M_S] [--duration S] [--params FILE]
                     [--set NAME=VALUE ...] [--method M] [--integrator I] [--dt S] --out DIR [--force]
+    camber tire eval FILE.tir --input GRID.csv --output OUT.csv [--pure] [--limits] [--mount SIDE] [--force]
+    camber tire plot FILE.tir --out DIR [--pure] [--limits] [--mount SIDE] [--force]
     camber demo [--out DIR] [--force]
 
 Bad input ends with one line on stderr naming the file, key or value, and exit status 2.
@@ -129,6 +131,43 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def cmd_tire_eval(args) -> int:
+    import numpy as np
+
+    from camber.codegen.files import check_writable
+    from camber.io.table import read_table, write_table
+    from camber.tyres import tyre
+
+    check_writable(args.output, args.force)
+    t = tyre(args.file, combined=not args.pure, limits=args.limits, mount=args.mount)
+    grid = read_table(args.input, required=("Fz", "kappa", "alpha"), optional=("gamma", "vx", "p", "phit"))
+    if grid.dropped:
+        print(grid.report(), file=sys.stderr)
+    n = len(grid)
+    col = lambda name: grid[name] if name in grid else None
+    res = t.forces(grid["Fz"], grid["kappa"], grid["alpha"], col("gamma"), col("vx"), col("p"), col("phit"))
+    columns = {"Fz": grid["Fz"], "kappa": grid["kappa"], "alpha": grid["alpha"],
+               "gamma": col("gamma") if "gamma" in grid else np.zeros(n),
+               "vx": col("vx") if "vx" in grid else np.full(n, t.defaults["vx"])}
+    if "p" in grid:
+        columns["p"] = grid["p"]
+    columns.update(res)
+    write_table(args.output, columns, force=args.force)
+    print(f"{args.output}: {n} points, columns {', '.join(columns)} (SI, ISO-W)")
+    return 0
+
+
+def cmd_tire_plot(args) -> int:
+    from camber.tyre_plots import FILES, plot_tyre
+    from camber.tyres import tyre
+
+    _outputs_free(Path(args.out), FILES, args.force)
+    t = tyre(args.file, combined=not args.pure, limits=args.limits, mount=args.mount)
+    for path in plot_tyre(t, args.out, force=args.force, title=Path(args.file).name):
+        print(f"wrote {path}")
+    return 0
+
+
 def cmd_demo(args) -> int:
     from camber.demo import run_demo
 
@@ -168,6 +207,24 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", required=True, help="output directory")
     s.add_argument("--force", action="store_true", help="overwrite existing output")
     s.set_defaults(func=cmd_simulate)
+
+    tire = sub.add_parser("tire", help="tyre models: evaluate a .tir file on a grid, or plot it")
+    tsub = tire.add_subparsers(dest="tire_command", metavar="SUBCOMMAND")
+    for name, helptext in (("eval", "evaluate on the points of a CSV grid"), ("plot", "standard tyre plots (PNG)")):
+        t = tsub.add_parser(name, help=helptext)
+        t.add_argument("file", help=".tir file (bundled ones by name) or a classic model name")
+        if name == "eval":
+            t.add_argument("--input", required=True,
+                           help="CSV grid: Fz, kappa, alpha, [gamma, vx, p] (SI, or unit suffixes e.g. alpha_deg)")
+            t.add_argument("--output", required=True, help="CSV to write: the inputs and Fx, Fy, Mx, My, Mz")
+        else:
+            t.add_argument("--out", required=True, help="output directory")
+        t.add_argument("--pure", action="store_true", help="pure slip instead of combined")
+        t.add_argument("--limits", action="store_true", help="clip inputs to the file's ranges")
+        t.add_argument("--mount", choices=("left", "right"), help="side the tyre is mounted on (mirrors if needed)")
+        t.add_argument("--force", action="store_true", help="overwrite existing output")
+        t.set_defaults(func=cmd_tire_eval if name == "eval" else cmd_tire_plot)
+    tire.set_defaults(func=lambda a: (tire.print_help(), 0)[1])
 
     s = sub.add_parser("demo", help="the main job on bundled defaults; writes DIR/report.md")
     s.add_argument("--out", default="camber-demo", help="output directory (default camber-demo/)")

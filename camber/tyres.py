@@ -1,0 +1,83 @@
+"""The front door to tyre models: a .tir file or a classic model name in, a compiled tyre out.
+
+>>> tyre = camber.tyre("mf61_example.tir")          # bundled files can be named without a path
+>>> tyre.forces(Fz=4000.0, kappa=0.0, alpha=np.radians(4))["Fy"]
+>>> tyre.function                                    # casadi.Function('tyre', [u, p], [y])
+>>> camber.tyre("dugoff")                            # a classic model with its bundled parameters
+
+All inputs and outputs SI, ISO-W (see :mod:`camber.symbolic.tyres.base`).
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from camber.codegen.tyres import CompiledTyre, compile_tyre
+from camber.symbolic.errors import CamberError, one_of
+from camber.symbolic.tyres import magic_formula
+
+__all__ = ["tyre", "bundled_tyre_files", "read_tir_model", "classic_names"]
+
+
+def bundled_tyre_files() -> list[str]:
+    """Names of the .tir files shipped in ``camber/data/tires``."""
+    folder = resources.files("camber.data").joinpath("tires")
+    return sorted(f.name for f in folder.iterdir() if f.name.endswith(".tir"))
+
+
+def _resolve(path: str | Path) -> Path:
+    p = Path(path)
+    if p.is_file():
+        return p
+    if p.suffix.lower() == ".tir" and p.name in bundled_tyre_files() and not p.parent.parts:
+        with resources.as_file(resources.files("camber.data").joinpath("tires", p.name)) as f:
+            return Path(f)
+    raise CamberError(f"{path}: tyre file not found (bundled: {', '.join(bundled_tyre_files())})")
+
+
+def classic_names() -> list[str]:
+    """Names of the classic (non-Magic-Formula) models."""
+    from camber.symbolic.tyres.classic import CLASSIC_MODELS
+
+    return list(CLASSIC_MODELS)
+
+
+def read_tir_model(path: str | Path, *, combined: bool = True, limits: bool = False,
+                   mount: str | None = None):
+    """The symbolic Magic Formula model of a .tir file (version from FITTYP / PROPERTY_FILE_FORMAT)."""
+    from camber.io.tir import read_tir
+
+    tir = read_tir(_resolve(path))
+    return magic_formula(tir.values_si(), tir.version, tyreside=tir.tyreside, combined=combined,
+                         limits=limits, mount=mount, name=Path(path).stem, where=str(path))
+
+
+def tyre(source: str | Path, *, combined: bool = True, limits: bool = False, mount: str | None = None,
+         parameters=None) -> CompiledTyre:
+    """A compiled tyre model from a .tir file or a classic model name.
+
+    Parameters
+    ----------
+    source : str or Path
+        A .tir file (bundled ones by name, e.g. ``'mf61_example.tir'``) or a classic model name
+        (see :func:`classic_names`).
+    combined : bool
+        Magic Formula: combined slip (default) or pure slip.
+    limits : bool
+        Magic Formula: clip inputs to the file's ranges.
+    mount : {'left', 'right'}, optional
+        Magic Formula: the side the tyre is mounted on (mirrors the model if it differs from the
+        file's TYRESIDE).
+    parameters : ParameterSet, optional
+        Classic models: replaces the bundled parameter set.
+    """
+    s = str(source)
+    if s.lower().endswith(".tir") or Path(s).is_file():
+        return compile_tyre(read_tir_model(s, combined=combined, limits=limits, mount=mount))
+    names = classic_names()
+    if s not in names:
+        raise one_of("tyre model", s, names + ["<file>.tir"])
+    from camber.symbolic.tyres.classic import build_classic
+
+    return compile_tyre(build_classic(s, parameters))
