@@ -1,1 +1,1 @@
-"""Bundled data: parameter sets (params/*.toml), and later tyre files and test data."""
+"""Bundled data: parameter sets (params/*.toml, params/tyres/*.toml) and public .tir files (tires/, with licences)."""

@@ -82,7 +82,9 @@ dimensionless          everything else, e.g. ASPECT_RATIO, Q_RE0, BREFF, QSX*, Q
 =====================  ======================================================================
 
 For the ``{pen fz}`` tables, `TirFile.table_si` converts the ``pen`` columns as lengths and the ``fz``
-columns as forces. `TirFile.set` takes SI and writes the value back in the file's units.
+columns as forces. `TirFile.set` and `TirFile.add` take SI and write the value in the file's units,
+keeping the number style of the old value (decimals, ``e-001`` exponents) and the comment column.
+[UNITS] itself cannot be edited.
 
 Version rule
 ------------
@@ -294,6 +296,12 @@ UNIT_FACTORS: dict[str, dict[str, float]] = {
          **_names("psi", _LBF / _INCH ** 2), **_names("atm", 101325.0)},
 }
 
+# one name per unit (the first listed), for error messages
+_CANONICAL_UNITS: dict[str, list[str]] = {
+    dim: list({f: n for n, f in reversed(names.items())}.values())[::-1]
+    for dim, names in UNIT_FACTORS.items()
+}
+
 _FITTYP_VERSION = {5: "mf52", 6: "mf52", 21: "mf52", 61: "mf61", 62: "mf62"}
 _FORMAT_VERSION = {"PAC2002": "mf52", "MF_05": "mf52", "MF_61": "mf61", "MF_62": "mf62"}
 
@@ -435,6 +443,11 @@ def _show(s: str, limit: int = 40) -> str:
     return "'" + s.encode("unicode_escape").decode("ascii").replace("'", "\\'") + "'"
 
 
+def _val(ln: Line) -> str:
+    """Show a line's value for a message: strings without their own quotes."""
+    return _show(ln.value if isinstance(ln.value, str) else ln.value_text or "")
+
+
 def _error(name: str, lineno: int | None, what: str, key: str | None = None) -> CamberError:
     where = f"{name}:{lineno}" if lineno else name
     suffix = f" (key '{key}')" if key else ""
@@ -570,7 +583,7 @@ def _format_number(v: float, old: str | None) -> str:
     plus = "+" if sign == "+" and v >= 0 else ""
     if letter:
         p0 = len(decimals)
-        for p in range(p0, 18):
+        for p in range(min(p0, 16), 17):
             s = f"{v:.{p}e}"
             if float(s) == v:
                 break
@@ -772,7 +785,7 @@ class TirFile:
             return None
         v = ln.value
         if isinstance(v, str) or v != int(v):
-            raise _error(self.name, ln.lineno, f"FITTYP must be an integer, got {_show(ln.value_text)}",
+            raise _error(self.name, ln.lineno, f"FITTYP must be an integer, got {_val(ln)}",
                          "FITTYP")
         return int(v)
 
@@ -844,7 +857,7 @@ class TirFile:
                 "": "unknown", "symmetric": "unknown"}.get(v)
         if side is None:
             raise _error(self.name, ln.lineno, f"TYRESIDE must be 'LEFT', 'RIGHT' or 'UNKNOWN', got "
-                                               f"{_show(ln.value_text)}", "TYRESIDE")
+                                               f"{_val(ln)}", "TYRESIDE")
         return side
 
     def require(self, keys: Iterable[str | tuple[str, ...]] = REQUIRED_KEYS) -> None:
@@ -873,7 +886,8 @@ class TirFile:
                 ln = self.line(k)
                 if isinstance(ln.value, str) and (k.upper() in KEY_DIMENSIONS or k.upper() == "FITTYP"):
                     raise _error(self.name, ln.lineno,
-                                 f"value {_show(ln.value_text)} must be a number", ln.key)
+                                 f"value is the string {_val(ln)}; it must be a number",
+                                 ln.key)
 
     # ----- editing -----------------------------------------------------------------------
 
@@ -913,8 +927,10 @@ class TirFile:
             changed this way, because that would silently reinterpret every other value.
         value : float or str
             A number in SI units, written back in the file's units and in the style of the old
-            value (decimals, Fortran exponent); it reads back exactly when the unit is SI. Or a
-            string, quoted as before (or with ``'``).
+            value (decimals, Fortran exponent). It reads back exactly when the key's unit is SI.
+            Otherwise the value in file units is rounded to 15 significant digits, so that
+            reading it back gives the value to about 1e-15 relative. Or a string, quoted as
+            before (or with ``'``).
 
         Raises
         ------
@@ -1112,8 +1128,8 @@ def parse_tir(text: str, name: str = "<string>", *, path: Path | None = None,
             elif ln.kind == "key" and cur.upper == "UNITS" and ln.key in UNIT_FACTORS:
                 unit = _unit_name(ln)
                 if unit not in UNIT_FACTORS[ln.key]:
-                    valid = ", ".join(sorted(UNIT_FACTORS[ln.key]))
-                    raise _error(name, lineno, f"unknown {ln.key} unit {_show(ln.value_text)}; "
+                    valid = ", ".join(_CANONICAL_UNITS[ln.key])
+                    raise _error(name, lineno, f"unknown {ln.key} unit {_val(ln)}; "
                                                f"valid: {valid}", ln.key)
     if not sections:
         raise CamberError(f"{name}: no [SECTION] header; not a .tir file")

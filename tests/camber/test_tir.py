@@ -372,7 +372,7 @@ def test_require():
     assert str(exc.value) == "r.tir: missing required key 'FITTYP' or 'PROPERTY_FILE_FORMAT' in [MODEL]"
     quoted = _model(61).replace("FNOMIN = 4000", "FNOMIN = '4000'")
     assert parse_tir(quoted)["FNOMIN"] == "4000"          # quoted values are strings ...
-    with pytest.raises(CamberError, match=r"^q\.tir:6: .*must be a number \(key 'FNOMIN'\)$"):
+    with pytest.raises(CamberError, match=r"^q\.tir:5: value is the string '4000'; it must be a number \(key 'FNOMIN'\)$"):
         parse_tir(quoted, "q.tir").require()              # ... which require() rejects
     parse_tir(_model(61)).require(["FNOMIN", ("NOPE", "LONGVL")])
     with pytest.raises(CamberError, match=r"^r\.tir: missing required key 'NOPE'$"):
@@ -458,7 +458,7 @@ def test_malformed_lines_name_file_line_and_key(line, message):
 
 
 def test_other_errors():
-    with pytest.raises(CamberError, match=r"^u\.tir:3: unknown LENGTH unit 'furlong'; valid: .*cm.*\(key 'LENGTH'\)$"):
+    with pytest.raises(CamberError, match=r"^u\.tir:3: unknown LENGTH unit 'furlong'; valid: meter, millimeter, .*, mile \(key 'LENGTH'\)$"):
         parse_tir("[UNITS]\nFORCE = 'N'\nLENGTH = 'furlong'\n", "u.tir")
     with pytest.raises(CamberError, match=r"^u\.tir:2: unknown ANGLE unit '3'"):
         parse_tir("[UNITS]\nANGLE = 3\n", "u.tir")
@@ -648,9 +648,10 @@ def valid_files(draw):
                 value = draw(st.from_regex(r"[A-Za-z_][A-Za-z0-9_]{0,6}", fullmatch=True))
                 expected[key] = value
             written = key.lower() if draw(st.booleans()) else key
-            trail = draw(st.sampled_from(["", " ", "\t$"])) + (draw(_COMMENT) if draw(st.booleans()) else "")
-            if trail and "$" not in trail:
-                trail = trail.rstrip() + " $" + trail.strip()
+            if draw(st.booleans()):
+                trail = draw(_WS) + "$" + draw(_COMMENT)
+            else:
+                trail = draw(_WS)
             out.append(f"{draw(_WS)}{written}{draw(_WS)}={draw(_WS)}{value}{trail}")
             if draw(st.integers(0, 4)) == 0:
                 out.append(draw(st.sampled_from(["", "$---", "! note", "   "])))
