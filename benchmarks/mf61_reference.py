@@ -33,6 +33,7 @@ def mf61(c: dict, Fz, kappa, alpha, gamma, vx, p, xp=ARRAY):
     to 1 for scaling factors and 0 otherwise (the caller fills them)."""
     eps = 1e-6
     sgn1 = lambda v: xp.where(v >= 0, 1.0, -1.0)
+    contact = xp.where(Fz > 0, 1.0, 0.0)   # no load, no force
     Fz = xp.where(Fz > 0, Fz, 0.0)
     R0, Fz0, V0 = c["UNLOADED_RADIUS"], c["FNOMIN"], c["LONGVL"]
     Fz0p = Fz0 * c["LFZO"]
@@ -72,7 +73,7 @@ def mf61(c: dict, Fz, kappa, alpha, gamma, vx, p, xp=ARRAY):
         SVy = Fz * (c["PVY1"] + c["PVY2"] * dfz) * c["LVY"] * LMUY * low + SVyg
         Kyg0 = Fz * (c["PKY6"] + c["PKY7"] * dfz) * (1 + c["PPY5"] * dpi) * c["LKYC"]
         Kyap = Kya + eps * sgn1(Kya)
-        SHy = (c["PHY1"] + c["PHY2"] * dfz) * c["LHY"] * low + (Kyg0 * g - SVyg) / Kyap
+        SHy = ((c["PHY1"] + c["PHY2"] * dfz) * c["LHY"] + (Kyg0 * g - SVyg) / Kyap) * low
         ay = alpha + SHy
         Ey = (c["PEY1"] + c["PEY2"] * dfz) * (1 + c["PEY5"] * g**2 - (c["PEY3"] + c["PEY4"] * g) * xp.sign(ay)) * c["LEY"]
         By = Kya / (Cy * Dy + eps * sgn1(Dy))
@@ -131,7 +132,7 @@ def mf61(c: dict, Fz, kappa, alpha, gamma, vx, p, xp=ARRAY):
     My = (-xp.sign(vx) * R0 * Fz0 * (c["QSY1"] + c["QSY2"] * Fx / Fz0 + c["QSY3"] * xp.abs(v) + c["QSY4"] * v**4
                                      + (c["QSY5"] + c["QSY6"] * Fz / Fz0) * gamma**2)
           * (Fz / Fz0) ** c["QSY7"] * (p / c["NOMPRES"]) ** c["QSY8"] * c["LMY"] * low_lin)
-    return Fx, Fy, Mx, My, Mz
+    return Fx * contact, Fy * contact, Mx * contact, My * contact, Mz * contact
 
 
 SCALING = ("LFZO", "LCX", "LMUX", "LEX", "LKX", "LHX", "LVX", "LCY", "LMUY", "LEY", "LKY", "LKYC", "LKZC",

@@ -22,7 +22,9 @@ from camber.models import compiled, model
 __all__ = ["run_demo"]
 
 FILES = ["report.md", "quarter_car_equations.tex", "quarter_car_bump.png", "quarter_car_random_road.png",
-         "quarter_car_bump.csv", "half_car_bump.png"]
+         "quarter_car_bump.csv", "half_car_bump.png", "tyres"]
+DEMO_TIR = "mf61_example.tir"
+DEMO_CLASSIC = "pacejka87_fy"
 
 
 def _modes(A: np.ndarray) -> list[tuple[float, float, float]]:
@@ -45,6 +47,42 @@ def _save_plot(result, path: Path, names, title: str, force: bool) -> None:
     plt.close(fig)
 
 
+def _tyre_section(out: Path, force: bool) -> list[str]:
+    """Curves of a bundled .tir file and of a classic model, and their key numbers."""
+    from camber.tyre_plots import plot_tyre
+    from camber.tyres import tyre
+
+    lines = ["## 5. Tyres", ""]
+    mf = tyre(DEMO_TIR)
+    t0 = time.perf_counter()
+    plot_tyre(mf, out / "tyres" / "mf61", force=force, title=DEMO_TIR)
+    Fz0 = mf.model.parameters["FNOMIN"].value
+    k = mf.forces(Fz0, 0.0, 0.0, outputs=("Kxk", "Kya", "Kyg0", "Re", "muy", "mux"))
+    a = np.radians(np.linspace(-15, 15, 601))
+    fy = mf.forces(Fz0, 0.0, a)["Fy"]
+    lines += [f"**{DEMO_TIR}** (Magic Formula {'.'.join(mf.model.options['version'][2:])}, TYRESIDE "
+              f"{mf.model.options['tyreside']}), at FNOMIN = {Fz0:.0f} N: cornering stiffness "
+              f"{k['Kya'] / 1e3:.1f} kN/rad, slip stiffness {k['Kxk'] / 1e3:.1f} kN, camber stiffness "
+              f"{k['Kyg0'] / 1e3:.2f} kN/rad, peak |Fy| {np.abs(fy).max():.0f} N (mu_y {float(k['muy']):.3f}), "
+              f"effective rolling radius {float(k['Re']) * 1e3:.1f} mm. Plots drawn in {time.perf_counter() - t0:.2f} s.", ""]
+    for name in ("tyre_fy_alpha.png", "tyre_fx_kappa.png", "tyre_mz_alpha.png", "tyre_combined.png"):
+        lines += [f"![{name}](tyres/mf61/{name})", ""]
+    try:
+        classic = tyre(DEMO_CLASSIC)
+    except Exception as exc:  # pragma: no cover - reported, not hidden
+        return lines + ["", f"(classic model '{DEMO_CLASSIC}' unavailable: {exc})", ""]
+    lbf, deg = 4.4482216152605, np.pi / 180
+    rows = ["", f"**{DEMO_CLASSIC}** (Maalej 1988, Table 3.3 constants, Fy in lb at alpha in deg; the digest's "
+            "recomputed table values in brackets):", "",
+            "| Fz [lb] | 1 deg | 4 deg | 8 deg | 15 deg |", "|---|---|---|---|---|"]
+    expected = {462: (-114, -374, -471, -509), 995: (-210, -636, -819, -908), 1455: (-227, -807, -1116, -1256)}
+    for Fz_lb, ref in expected.items():
+        fy = classic.forces(Fz_lb * lbf, 0.0, np.array([1, 4, 8, 15]) * deg)["Fy"] / lbf
+        rows.append(f"| {Fz_lb} | " + " | ".join(f"{v:.0f} [{r}]" for v, r in zip(fy, ref)) + " |")
+    plot_tyre(classic, out / "tyres" / DEMO_CLASSIC, force=force, title=f"{DEMO_CLASSIC} (Maalej 1988)")
+    return lines + rows + ["", f"![{DEMO_CLASSIC}](tyres/{DEMO_CLASSIC}/tyre_fy_alpha.png)", ""]
+
+
 def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = print) -> Path:
     """Run the demo into directory ``out``; return the path of the report."""
     out = Path(out)
@@ -58,7 +96,7 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
     lines = ["# camber demo", ""]
 
     # 1. derive -------------------------------------------------------------------------------
-    progress("1/4 deriving the quarter car (Lagrange and Newton-Euler)")
+    progress("1/5 deriving the quarter car (Lagrange and Newton-Euler)")
     t0 = time.perf_counter()
     qc = model("quarter_car")
     t_derive = time.perf_counter() - t0
@@ -80,7 +118,7 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
               f"Operations: {counts}. LaTeX: `quarter_car_equations.tex`.", ""]
 
     # 2. compile and linearise -------------------------------------------------------------------
-    progress("2/4 compiling (CasADi) and linearising about static equilibrium")
+    progress("2/5 compiling (CasADi) and linearising about static equilibrium")
     t0 = time.perf_counter()
     cm, hit = compiled("quarter_car")
     t_compile = time.perf_counter() - t0
@@ -106,7 +144,7 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
               f"{modes[1][2]:.3f} | undamped (c_s = 0) {f_undamped[1]:.3f} Hz; digest §1.8: 11.75 Hz, 0.45 |", ""]
 
     # 3. simulate ------------------------------------------------------------------------------
-    progress("3/4 simulating a bump at 10 m/s and an ISO 8608 class C road at 20 m/s")
+    progress("3/5 simulating a bump at 10 m/s and an ISO 8608 class C road at 20 m/s")
     inputs, T = maneuver_inputs(cm, "bump", 10.0)
     t = np.linspace(0, T, int(T / 1e-3) + 1)
     t0 = time.perf_counter()
@@ -136,7 +174,7 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
               "![random road](quarter_car_random_road.png)", ""]
 
     # 4. half car ------------------------------------------------------------------------------
-    progress("4/4 half car over the same bump")
+    progress("4/5 half car over the same bump")
     hc, _ = compiled("half_car")
     inputs, T = maneuver_inputs(hc, "bump", 10.0)
     t = np.linspace(0, T, int(T / 1e-3) + 1)
@@ -149,8 +187,12 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
               f"Body bounce and pitch over two wheels (a = {ph['a']} m, b = {ph['b']} m); the rear wheel meets the "
               f"bump {(ph['a'] + ph['b']) / 10.0:.2f} s after the front. Peak pitch {np.abs(half['theta']).max() * 180 / np.pi:.2f} deg, "
               f"peak front/rear tyre loads {half['front_tyre_load'].max():.0f} / {half['rear_tyre_load'].max():.0f} N.", "",
-              "![half car](half_car_bump.png)", "",
-              f"Total demo time {time.perf_counter() - t_start:.1f} s.", ""]
+              "![half car](half_car_bump.png)", ""]
+
+    # 5. tyres ---------------------------------------------------------------------------------
+    progress(f"5/5 tyres: {DEMO_TIR} (Magic Formula) and Maalej's {DEMO_CLASSIC} (Table 3.3)")
+    lines += _tyre_section(out, force)
+    lines += [f"Total demo time {time.perf_counter() - t_start:.1f} s.", ""]
     report = out / "report.md"
     with atomic_write(report, force=force) as fh:
         fh.write("\n".join(lines))

@@ -11,7 +11,9 @@ Conventions (all models, whatever their source):
   coefficients imply: x forward in the wheel plane, z up (normal to the road), y to the left;
   ``Fz`` is the (positive) vertical load; ``kappa = -Vsx/|Vcx|`` is the longitudinal slip
   (positive when driving, -1 for a locked wheel); ``alpha`` is the slip angle, ``tan(alpha) =
-  -Vsy/|Vcx|`` (positive alpha gives negative Fy for a normal tyre); ``gamma`` is the inclination
+  Vcy/|Vcx|`` with Vcy the lateral velocity of the contact centre (MFeval: Vsy = tan(alpha)|Vcx|),
+  so positive alpha (contact centre sliding to the left) gives negative Fy for a normal tyre
+  (negative cornering stiffness PKY1 in MF 6.x files, as the .tir coefficients imply); ``gamma`` is the inclination
   (camber) angle, positive when the top of the wheel leans to the left (+y).
 * Models from sources in SAE axes (z down, y right; Maalej 1988) or US units are converted at
   their boundary: SAE slip ratio s = -kappa, Fy_SAE = -Fy, Mz_SAE = -Mz, My_SAE = -My,

@@ -11,7 +11,11 @@ def test_demo_writes_report_with_figures(tmp_path, capsys):
     report = (out / "report.md").read_text()
     for fig in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report):
         assert (out / fig).read_bytes()[:4] == b"\x89PNG"
-    assert len(re.findall(r"!\[", report)) == 3
+    assert len(re.findall(r"!\[", report)) == 8          # 3 vehicle figures, 4 MF tyre figures, 1 classic
+    # Maalej Table 3.3 curves: every computed value equals the digest's recomputed one in brackets
+    pairs = re.findall(r"(-?\d+) \[(-?\d+)\]", report)
+    assert len(pairs) == 12 and all(a == b for a, b in pairs)
+    assert "Magic Formula 6.1" in report
     # the static tyre deflection row: camber's value equals the closed form to the printed digits
     row = re.search(r"tyre static deflection \[mm\] \| ([\d.]+) \| .* = ([\d.]+)", report)
     assert row and row.group(1) == row.group(2) == "15.778"

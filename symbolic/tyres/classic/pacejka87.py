@@ -158,8 +158,8 @@ def _quadratic_coefficients(q: dict, axis: str, fz_src: sp.Expr) -> tuple:
 def _need(parameters, where: str, units: dict) -> ParameterSet:
     if parameters is None:
         raise CamberError(f"{where}: the source prints no constants for this model; pass a "
-                          f"ParameterSet with {', '.join(units)} (source units: "
-                          f"{', '.join(k + ' [' + (u or '-') + ']' for k, u in units.items())})")
+                          f"ParameterSet with {', '.join(units)} (source units in "
+                          f"camber.symbolic.tyres.classic.pacejka87)")
     return parameters
 
 

@@ -69,6 +69,7 @@ def magic_formula(values: Mapping[str, float], version: str, *, tyreside: str = 
     if version != "mf52" and not c.value("NOMPRES") > 0:
         raise CamberError(f"{where}: key 'NOMPRES' must be positive for {version}")
     Fz, kappa, alpha, gamma, vx, p = FZ, KAPPA, ALPHA, GAMMA, VX, P
+    contact = sp.Piecewise((1, FZ > 0), (0, True))     # NOTE 10: on the unclipped load
     if limits:
         clipped = {}
         for sym, (lo, hi) in _LIMITS.items():
@@ -100,6 +101,8 @@ def magic_formula(values: Mapping[str, float], version: str, *, tyreside: str = 
     else:
         Fx, Fy, Mz = x["Fx0"], y["Fy0"], z["Mz0"]
     out.update(Fx=Fx, Fy=Fy, Mz=Mz, Mx=eq.mx(c, version, b, Fz, Fy, gamma), My=eq.my(c, version, b, Fz, Fx, gamma, vx, p))
+    for k in ("Fx", "Fy", "Mx", "My", "Mz", "Fx0", "Fy0", "Mz0"):
+        out[k] = contact * out[k]
     if "VERTICAL_STIFFNESS" in c.values:
         out.update({k: v for k, v in eq.rolling_radius(c, version, b, Fz, kappa, vx, Fx, Fy).items()
                     if k in ("Re", "Rl")})

@@ -22,10 +22,13 @@ sources leave room — each is marked ``NOTE`` at its line:
 6. Mx: MF-Tyre's form (book 4.E69 with the QSX12-QSX14 terms; Fz0 = FNOMIN unscaled).
 7. My: rolling resistance opposes rolling, My = -sign(Vx) R0 Fz0 (...) (Fz/Fz0)^QSY7 (p/p0)^QSY8
    LMY for 6.x (MF-Tyre uses Fz0 where 4.E70 prints Fz); 5.2: -sign(Vx) R0 Fz (QSY1..QSY4) LMY.
-8. Low speed (|Vx| < VXLOW): the shifts SHx, SVx, SHy, SVy and the residual torque Dr are
+8. Low speed (|Vx| < VXLOW): the shifts SHx, SVx, SHy (all of it, camber part included), SVy
+   and the residual torque Dr are
    multiplied by 1 - (1 + cos(pi Vx/VXLOW))/2 (smooth to zero at standstill) and My by |Vx|/VXLOW,
    as MFeval does.
 9. Turn slip is not modelled (all zeta = 1): the phit input is accepted and ignored.
+10. A tyre off the ground (Fz <= 0, tested on the load before any clipping to FZMIN) produces no
+    force or moment: the outputs are multiplied by a contact indicator.
 """
 
 from __future__ import annotations
@@ -126,7 +129,7 @@ def fy0(c: Coefficients, version: str, b: dict, Fz, alpha) -> dict:
         SVy = Fz * (c["PVY1"] + c["PVY2"] * dfz) * c["LVY"] * b["LMUY_prime"] * b["low"] + SVyg  # (4.E29)
         Kyg0 = Fz * (c["PKY6"] + c["PKY7"] * dfz) * (1 + c["PPY5"] * dpi) * c["LKYC"]            # (4.E30)
         Kya_p = Kya + EPS_K * sgn1(Kya)                                                           # (4.E39) NOTE 2
-        SHy = ((c["PHY1"] + c["PHY2"] * dfz) * c["LHY"] * b["low"] + (Kyg0 * g - SVyg) / Kya_p)   # (4.E27)
+        SHy = ((c["PHY1"] + c["PHY2"] * dfz) * c["LHY"] + (Kyg0 * g - SVyg) / Kya_p) * b["low"]   # (4.E27) NOTE 8
         shape_camber = c["PEY5"] * g**2
     Dy = muy * Fz                                                                      # (4.E22)
     alphay = alpha + SHy                                                               # (4.E20)
@@ -274,7 +277,8 @@ def rolling_radius(c: Coefficients, version: str, b: dict, Fz, kappa, vx, Fx, Fy
     Re = R_omega - (Fz0 / Cz) * (c["DREFF"] * sp.atan(c["BREFF"] * Fz / Fz0) + c["FREFF"] * Fz / Fz0)
     out = dict(Re=Re, omega=omega)
     if version != "mf52":
-        q_fz1 = sp.sqrt((Cz * R0 / Fz0) ** 2 - 4 * c["Q_FZ2"])
+        # Q_FZ1 from the nominal stiffness: the pressure factor enters once, through k below.
+        q_fz1 = sp.sqrt((c["VERTICAL_STIFFNESS"] * R0 / Fz0) ** 2 - 4 * c["Q_FZ2"])
         k = ((1 + c["Q_V2"] * sp.Abs(omega) * R0 / V0 - c["Q_FCX"] * (Fx / Fz0) ** 2 - c["Q_FCY"] * (Fy / Fz0) ** 2)
              * (1 + c["PFZ1"] * b["dpi"]))
         load = Fz / (Fz0 * k)
