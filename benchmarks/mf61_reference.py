@@ -107,7 +107,7 @@ def mf61(c: dict, Fz, kappa, alpha, gamma, vx, p, xp=ARRAY):
     Bt = (c["QBZ1"] + c["QBZ2"] * dfz + c["QBZ3"] * dfz**2) * (1 + c["QBZ4"] * gamma + c["QBZ5"] * xp.abs(gamma)) * c["LKY"] / LMUY
     Ct = c["QCZ1"]
     Dt = (Fz * (R0 / Fz0p) * (c["QDZ1"] + c["QDZ2"] * dfz) * (1 - c["PPZ1"] * dpi) * c["LTR"] * xp.sign(vx)
-          * (1 + c["QDZ3"] * xp.abs(gamma) + c["QDZ4"] * gamma**2))
+          * (1 + c["QDZ3"] * gamma + c["QDZ4"] * gamma**2))
     Et = (c["QEZ1"] + c["QEZ2"] * dfz + c["QEZ3"] * dfz**2) * (1 + (c["QEZ4"] + c["QEZ5"] * gamma) * (2 / xp.pi) * xp.atan(Bt * Ct * alphat))
     Br = c["QBZ9"] * c["LKY"] / LMUY + c["QBZ10"] * y["By"] * y["Cy"]
     Dr = (Fz * R0 * ((c["QDZ6"] + c["QDZ7"] * dfz) * c["LRES"]
@@ -118,7 +118,7 @@ def mf61(c: dict, Fz, kappa, alpha, gamma, vx, p, xp=ARRAY):
     ar_eq = xp.sqrt(alphar**2 + r2) * xp.sign(alphar)
     t = Dt * xp.cos(Ct * xp.atan(Bt * at_eq - Et * (Bt * at_eq - xp.atan(Bt * at_eq)))) * cos_ap
     s = R0 * (c["SSZ1"] + c["SSZ2"] * (Fy / Fz0p) + (c["SSZ3"] + c["SSZ4"] * dfz) * gamma) * c["LS"]
-    Mzr = Dr * xp.cos(xp.atan(Br * ar_eq)) * cos_ap
+    Mzr = Dr * xp.cos(xp.atan(Br * ar_eq))
     Mz = -t * Fy_prime + Mzr + s * Fx
 
     # --- Mx, My ---

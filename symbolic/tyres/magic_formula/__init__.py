@@ -11,7 +11,8 @@ combined : bool
     Combined slip (4.E50-4.E78); ``False`` returns the pure-slip forces as Fx, Fy, Mz.
 limits : bool
     Clip the inputs to the .tir ranges FZMIN/FZMAX, KPUMIN/KPUMAX, ALPMIN/ALPMAX, CAMMIN/CAMMAX,
-    PRESMIN/PRESMAX (only those present in the file).
+    PRESMIN/PRESMAX (only those present in the file), and the curvature factors Ex, Ey, Et to
+    at most 1 (as MFeval's limit checks do).
 mount : {'left', 'right', None}
     The side of the vehicle the tyre is mounted on.  When it differs from the file's TYRESIDE,
     the model is mirrored: it is evaluated at (-alpha, -gamma) and Fy, Mx, Mz change sign.
@@ -66,6 +67,7 @@ def magic_formula(values: Mapping[str, float], version: str, *, tyreside: str = 
     if mount not in (None, "left", "right"):
         raise one_of("mount side", str(mount), ["left", "right"], context=where)
     c = Coefficients(values, where)
+    c.limits = limits
     if version != "mf52" and not c.value("NOMPRES") > 0:
         raise CamberError(f"{where}: key 'NOMPRES' must be positive for {version}")
     Fz, kappa, alpha, gamma, vx, p = FZ, KAPPA, ALPHA, GAMMA, VX, P

@@ -44,6 +44,7 @@ class Coefficients:
     def __init__(self, values: Mapping[str, float], where: str = "<tyre>"):
         self.values = {k.upper(): float(v) for k, v in values.items() if isinstance(v, (int, float))}
         self.where = where
+        self.limits = False   # set by the builder: clip inputs and curvature factors (E <= 1)
         self.used: dict[str, float] = {}
         missing = [k for k in REQUIRED_KEYS if k not in self.values]
         if missing:

@@ -17,8 +17,12 @@ sources leave room — each is marked ``NOTE`` at its line:
 3. No alpha* / gamma* (4.E3-4.E4): alpha* = alpha, gamma* = gamma, as MF-Tyre; the sign of Vcx
    enters through Dt and Dr.
 4. Mz0' and the combined Mz use Fy0 evaluated at zero camber (4.E32, 4.E74), as MF-Tyre.
-5. Bt: (1 + QBZ4 gamma + QBZ5 |gamma|) (book 4.E40; the .tir comments describe QBZ4/QBZ5 so);
-   Dt: (1 + QDZ3 |gamma| + QDZ4 gamma^2) for 6.x, (1 + QDZ3 gamma + QDZ4 gamma^2) for 5.2.
+5. Bt and Dt camber terms as MF-Tyre evaluates them, not as the book prints them: the book's
+   4.E40 has (1 + qBz5 |gamma*| + qBz6 gamma*^2) and 4.E43 (1 + qDz3 |gamma*| + qDz4 gamma*^2);
+   MF-Tyre 6.1 files carry QBZ4 ("variation of slope Bpt with camber"), QBZ5 ("... with absolute
+   camber") and no QBZ6, so camber uses Bt (1 + QBZ4 gamma + QBZ5 |gamma|) and, by the same
+   reading of QDZ3 ("... Dpt with camber") and QDZ4 ("... squared"), Dt (1 + QDZ3 gamma + QDZ4
+   gamma^2) — the MF 5.2 forms — for every version.
 6. Mx: MF-Tyre's form (book 4.E69 with the QSX12-QSX14 terms; Fz0 = FNOMIN unscaled).
 7. My: rolling resistance opposes rolling, My = -sign(Vx) R0 Fz0 (...) (Fz/Fz0)^QSY7 (p/p0)^QSY8
    LMY for 6.x (MF-Tyre uses Fz0 where 4.E70 prints Fz); 5.2: -sign(Vx) R0 Fz (QSY1..QSY4) LMY.
@@ -98,6 +102,8 @@ def fx0(c: Coefficients, version: str, b: dict, Fz, kappa) -> dict:
     SVx = Fz * (c["PVX1"] + c["PVX2"] * dfz) * c["LVX"] * b["LMUX_prime"] * b["low"]    # (4.E18)
     kappax = kappa + SHx                                                               # (4.E10)
     Ex = (c["PEX1"] + c["PEX2"] * dfz + c["PEX3"] * dfz**2) * (1 - c["PEX4"] * sp.sign(kappax)) * c["LEX"]  # (4.E14)
+    if c.limits:
+        Ex = sp.Min(Ex, 1)                                                             # (<= 1)
     Fx0 = magic(Bx, Cx, Dx, Ex, kappax) + SVx                                          # (4.E9)
     return dict(Cx=Cx, mux=mux, Dx=Dx, Kxk=Kxk, Bx=Bx, SHx=SHx, SVx=SVx, kappax=kappax, Ex=Ex, Fx0=Fx0)
 
@@ -135,6 +141,8 @@ def fy0(c: Coefficients, version: str, b: dict, Fz, alpha) -> dict:
     alphay = alpha + SHy                                                               # (4.E20)
     Ey = ((c["PEY1"] + c["PEY2"] * dfz) * (1 + shape_camber - (c["PEY3"] + c["PEY4"] * g) * sp.sign(alphay))
           * c["LEY"])                                                                  # (4.E24)
+    if c.limits:
+        Ey = sp.Min(Ey, 1)                                                             # (<= 1)
     By = Kya / (Cy * Dy + EPS_Y * sgn1(Dy))                                            # (4.E26) NOTE 2
     Fy0 = magic(By, Cy, Dy, Ey, alphay) + SVy                                          # (4.E19)
     return dict(Cy=Cy, muy=muy, Dy=Dy, Kya=Kya, Kya0=Kya0, Kyg0=Kyg0, SVyg=SVyg, SVy=SVy, SHy=SHy,
@@ -160,7 +168,7 @@ def _trail_and_residual(c: Coefficients, version: str, b: dict, y: dict, Fz, alp
               * b["LMUY_star"] * sp.sign(vx) * sp.cos(alpha))
     else:
         Dt0 *= 1 - c["PPZ1"] * dpi
-        Dt = Dt0 * (1 + c["QDZ3"] * sp.Abs(g) + c["QDZ4"] * g**2)                      # (4.E43) NOTE 5
+        Dt = Dt0 * (1 + c["QDZ3"] * g + c["QDZ4"] * g**2)                              # (4.E43) NOTE 5
         Dr = (Fz * R0 * ((c["QDZ6"] + c["QDZ7"] * dfz) * c["LRES"]
                          + ((c["QDZ8"] + c["QDZ9"] * dfz) * (1 + c["PPZ2"] * dpi)
                             + (c["QDZ10"] + c["QDZ11"] * dfz) * sp.Abs(g)) * g * c["LKZC"])
@@ -168,6 +176,8 @@ def _trail_and_residual(c: Coefficients, version: str, b: dict, y: dict, Fz, alp
     Dr *= b["low"]                                                                     # NOTE 8
     Et = ((c["QEZ1"] + c["QEZ2"] * dfz + c["QEZ3"] * dfz**2)
           * (1 + (c["QEZ4"] + c["QEZ5"] * g) * (2 / sp.pi) * sp.atan(Bt * Ct * alphat)))  # (4.E44)
+    if c.limits:
+        Et = sp.Min(Et, 1)                                                             # (<= 1)
     Br = c["QBZ9"] * c["LKY"] / b["LMUY_star"] + c["QBZ10"] * y["By"] * y["Cy"]        # (4.E45)
     Cr = sp.S.One                                                                      # (4.E46) zeta7 = 1
     return dict(SHt=SHt, Kya_p=Kya_p, SHf=SHf, alphar=alphar, alphat=alphat, Bt=Bt, Ct=Ct, Dt=Dt, Et=Et,
@@ -180,7 +190,7 @@ def mz0(c: Coefficients, version: str, b: dict, y: dict, Fy0_no_camber, Fz, alph
     cap = b["cos_alpha_prime"]
     t0 = magic_cos(t_["Bt"], t_["Ct"], t_["Dt"], t_["Et"], t_["alphat"]) * cap        # (4.E33)
     Mz0_prime = -t0 * Fy0_no_camber                                                    # (4.E32) NOTE 4
-    Mzr0 = t_["Dr"] * sp.cos(t_["Cr"] * sp.atan(t_["Br"] * t_["alphar"])) * cap       # (4.E36)
+    Mzr0 = t_["Dr"] * sp.cos(t_["Cr"] * sp.atan(t_["Br"] * t_["alphar"]))             # (4.E36); cos(alpha) is in Dr
     return dict(t_, t0=t0, Mz0=Mz0_prime + Mzr0, Mzr0=Mzr0)                            # (4.E31)
 
 
@@ -233,7 +243,7 @@ def mz_combined(c: Coefficients, b: dict, x: dict, z: dict, Fx, Fy, Fy_prime, ka
     cap = b["cos_alpha_prime"]
     t = magic_cos(z["Bt"], z["Ct"], z["Dt"], z["Et"], alphat_eq) * cap                 # (4.E73)
     Mz_prime = -t * Fy_prime                                                           # (4.E72) NOTE 4
-    Mzr = z["Dr"] * sp.cos(z["Cr"] * sp.atan(z["Br"] * alphar_eq)) * cap               # (4.E75)
+    Mzr = z["Dr"] * sp.cos(z["Cr"] * sp.atan(z["Br"] * alphar_eq))                     # (4.E75)
     return dict(t=t, s=s, Mzr=Mzr, Mz=Mz_prime + Mzr + s * Fx)                         # (4.E71)
 
 
