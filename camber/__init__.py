@@ -8,6 +8,7 @@ are re-exported lazily, so ``import camber.symbolic`` never loads CasADi.
 >>> model = camber.model("quarter_car")                 # symbolic: M(q) u' = f
 >>> cm, hit = camber.compiled("quarter_car")            # CasADi Functions, cached on disk
 >>> result = camber.simulate(cm, t, {"z_r": road})      # named time series
+>>> tyre = camber.tyre("mf61_example.tir")              # Magic Formula from a .tir file
 """
 
 from __future__ import annotations
@@ -28,6 +29,9 @@ _EXPORTS = {
     "simulate": "camber.codegen.simulate",
     "SimulationResult": "camber.codegen.simulate",
     "road": "camber.codegen",
+    "tyre": "camber.tyres",
+    "read_tir": "camber.io.tir",
+    "compile_tyre": "camber.codegen.tyres",
     "maneuver_inputs": "camber.maneuvers",
     "MANEUVERS": "camber.maneuvers",
 }
