@@ -7,6 +7,7 @@
                     [--set NAME=VALUE ...] [--method M] [--integrator I] [--dt S] --out DIR [--force]
     camber tire eval FILE.tir --input GRID.csv --output OUT.csv [--pure] [--limits] [--mount SIDE] [--force]
     camber tire plot FILE.tir --out DIR [--pure] [--limits] [--mount SIDE] [--force]
+    camber fit DATA.csv --model MODEL [--mode MODE] [--start START.tir] --out FITTED.tir [--report DIR] [--force]
     camber demo [--out DIR] [--force]
 
 Bad input ends with one line on stderr naming the file, key or value, and exit status 2.
@@ -168,6 +169,20 @@ def cmd_tire_plot(args) -> int:
     return 0
 
 
+def cmd_fit(args) -> int:
+    from camber.fitting import fit
+
+    fixed = {k: v for k, v in (("FNOMIN", args.fnomin), ("UNLOADED_RADIUS", args.r0), ("LONGVL", args.longvl),
+                                ("NOMPRES", args.nompres)) if v is not None}
+    _progress(f"fitting {args.model} ({args.mode}) to {args.data}")
+    result = fit(args.data, model=args.model, mode=args.mode, start=args.start, out=args.out, report=args.report,
+                 fixed=fixed or None, force=args.force, solver=args.solver, loss=args.loss,
+                 progress=lambda line: _progress(line.strip()))
+    print(result.summary())
+    print(f"wrote {args.out}" + (f" and {Path(args.report) / 'report.md'}" if args.report else ""))
+    return 0
+
+
 def cmd_demo(args) -> int:
     from camber.demo import run_demo
 
@@ -225,6 +240,25 @@ def build_parser() -> argparse.ArgumentParser:
         t.add_argument("--force", action="store_true", help="overwrite existing output")
         t.set_defaults(func=cmd_tire_eval if name == "eval" else cmd_tire_plot)
     tire.set_defaults(func=lambda a: (tire.print_help(), 0)[1])
+
+    from camber.fitting import MODELS as FIT_MODELS
+    from camber.ocp.fitting import MODES
+
+    s = sub.add_parser("fit", help="fit tyre coefficients to measured data; write .tir (or .toml) and a report")
+    s.add_argument("data", help="CSV: Fz, kappa, alpha, [gamma, vx, p] and measured Fx, Fy, Mz, Mx, My (unit suffixes allowed)")
+    s.add_argument("--model", required=True, help="one of: " + ", ".join(FIT_MODELS))
+    s.add_argument("--mode", default="all", help="Magic Formula stages: " + ", ".join(MODES) + " (default all)")
+    s.add_argument("--start", help="start .tir (default: bundled pacejka_book_defaults.tir; then give --fnomin etc.)")
+    s.add_argument("--out", required=True, help="fitted set to write (.tir for MF, .toml for classic models)")
+    s.add_argument("--report", help="directory for figures and report.md")
+    s.add_argument("--fnomin", type=float, help="nominal load FNOMIN [N] (fixed, not fitted)")
+    s.add_argument("--r0", type=float, help="unloaded radius UNLOADED_RADIUS [m] (fixed)")
+    s.add_argument("--longvl", type=float, help="reference speed LONGVL [m/s] (fixed)")
+    s.add_argument("--nompres", type=float, help="nominal pressure NOMPRES [Pa] (fixed)")
+    s.add_argument("--solver", default="lm", choices=("lm", "ipopt"), help="Levenberg-Marquardt (default) or IPOPT")
+    s.add_argument("--loss", default="linear", choices=("linear", "huber"), help="least squares or Huber (robust)")
+    s.add_argument("--force", action="store_true", help="overwrite existing output")
+    s.set_defaults(func=cmd_fit)
 
     s = sub.add_parser("demo", help="the main job on bundled defaults; writes DIR/report.md")
     s.add_argument("--out", default="camber-demo", help="output directory (default camber-demo/)")

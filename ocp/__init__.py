@@ -1,1 +1,2 @@
-"""camber.ocp: fitting, identification and manoeuvre synthesis (built in later issues)."""
+"""camber.ocp: optimisation on top of the compiled models — fitting tyre coefficients now;
+identification and manoeuvre synthesis in later issues."""

@@ -4,8 +4,9 @@ A column named ``alpha_deg`` holds ``alpha`` in degrees, ``Fz_lbf`` holds ``Fz``
 ``p_psi`` pressure in psi, ``vx_kmh`` speed in km/h; a bare name (``alpha``, ``Fz``) is SI.
 The suffix is the text after the last underscore when it names a unit (see
 :mod:`camber.symbolic.units`; ``kmh`` is accepted for km/h); otherwise the whole header is the
-name (``z_road`` is the SI column ``z_road``).  Rows with a missing or non-numeric value are
-reported by count and first line numbers and left out, never silently used.
+name (``z_road`` is the SI column ``z_road``).  Lines starting with ``#`` are comments.  Rows with
+a missing or non-numeric value are reported by count and first line numbers and left out, never
+silently used.
 """
 
 from __future__ import annotations
@@ -99,24 +100,27 @@ def read_table(path: str | Path, required: Sequence[str] = (), optional: Sequenc
         text = path.read_text(encoding="utf-8-sig")
     except (OSError, UnicodeDecodeError) as exc:
         raise CamberError(f"{path}: cannot read: {exc}") from None
-    rows = list(csv.reader(text.splitlines()))
+    numbered = [(i, line) for i, line in enumerate(text.splitlines(), start=1) if not line.lstrip().startswith("#")]
+    rows = list(csv.reader([line for _, line in numbered]))
+    numbers = [i for i, _ in numbered]
     if not rows or not any(h.strip() for h in rows[0]):
         raise CamberError(f"{path}: no header row")
+    head = numbers[0]
     headers = rows[0]
     names, factors, units = [], [], {}
     for h in headers:
         name, unit = split_unit(h)
         if name in units:
-            raise CamberError(f"{path}:1: column '{name}' given twice ('{h}')")
-        factors.append(1.0 if unit is None else conversion_factor(unit, where=f"{path}:1: column '{h}'"))
+            raise CamberError(f"{path}:{head}: column '{name}' given twice ('{h}')")
+        factors.append(1.0 if unit is None else conversion_factor(unit, where=f"{path}:{head}: column '{h}'"))
         names.append(name)
         units[name] = unit
     missing = [r for r in required if r not in units]
     if missing:
-        raise CamberError(f"{path}:1: missing column{'s' if len(missing) > 1 else ''} "
+        raise CamberError(f"{path}:{head}: missing column{'s' if len(missing) > 1 else ''} "
                           f"{', '.join(repr(m) for m in missing)}; found: {', '.join(headers)}")
     data, kept, dropped = [], [], []
-    for lineno, row in enumerate(rows[1:], start=2):
+    for lineno, row in zip(numbers[1:], rows[1:]):
         if not row or all(not c.strip() for c in row):
             continue
         try:

@@ -1,0 +1,129 @@
+"""What a fit returns: coefficients, accuracy per channel and per load/camber group, solver
+status, and approximate confidence intervals from the Jacobian at the solution."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["StageResult", "FitResult", "confidence_intervals", "group_errors"]
+
+
+def confidence_intervals(J: np.ndarray, r: np.ndarray, level_z: float = 1.96) -> np.ndarray:
+    """Half-widths of approximate 95 % intervals: z sqrt(diag(s^2 (J^T J)^-1)), s^2 = SSR/(N - n)."""
+    n_pts, n = J.shape
+    dof = max(n_pts - n, 1)
+    s2 = float(r @ r) / dof
+    try:
+        cov = np.linalg.pinv(J.T @ J) * s2
+    except np.linalg.LinAlgError:  # pragma: no cover
+        return np.full(n, np.nan)
+    return level_z * np.sqrt(np.maximum(np.diag(cov), 0.0))
+
+
+def group_errors(inputs: dict, residual: np.ndarray, fz_step: float, camber_step: float = np.radians(0.5)):
+    """RMSE of ``residual`` per (load, camber) group: list of dicts with Fz [N], gamma [rad], n, rmse."""
+    fz = np.round(inputs["Fz"] / fz_step) * fz_step
+    g = np.round(inputs.get("gamma", np.zeros_like(fz)) / camber_step) * camber_step
+    out = []
+    for key in sorted(set(zip(fz.tolist(), g.tolist()))):
+        m = (fz == key[0]) & (g == key[1])
+        out.append({"Fz": key[0], "gamma": key[1], "n": int(m.sum()), "rmse": float(np.sqrt(np.mean(residual[m] ** 2)))})
+    return out
+
+
+@dataclass
+class StageResult:
+    """One fit stage.
+
+    Attributes
+    ----------
+    name, channel, output : str
+        Stage name (e.g. 'fy0'), measured channel ('Fy'), model output ('Fy0').
+    fitted : list of str
+        Coefficients fitted (determined by the data).
+    held : list of str
+        Coefficients of the stage the data do not determine (kept at their start values).
+    values, start, ci : dict
+        Fitted values, start values and 95 % half-widths, by coefficient.
+    rmse : float
+        Root-mean-square error [N or N m]; ``nrmse`` is rmse over the channel's range.
+    groups : list of dict
+        RMSE per (Fz, gamma) group.
+    """
+
+    name: str
+    channel: str
+    output: str
+    fitted: list
+    held: list
+    values: dict
+    start: dict
+    ci: dict
+    n_points: int
+    rmse: float
+    nrmse: float
+    rmse_start: float
+    iterations: int
+    evaluations: int
+    status: str
+    success: bool
+    seconds: float
+    groups: list = field(default_factory=list)
+
+    def line(self) -> str:
+        return (f"{self.name:>4} {self.channel}: {self.n_points} points, {len(self.fitted)} coefficients fitted "
+                f"({len(self.held)} not determined by the data), RMSE {self.rmse:.4g} ({100 * self.nrmse:.2f} % of range; "
+                f"start {self.rmse_start:.4g}), {self.iterations} iterations, {self.seconds:.2f} s, {self.status}")
+
+
+@dataclass
+class FitResult:
+    """The result of :func:`~camber.ocp.fitting.fit.fit_tyre`.
+
+    Attributes
+    ----------
+    model : str
+        'mf52', 'mf61', 'mf62' or a classic model name.
+    values : dict
+        Every coefficient after the fit (start values where not fitted), SI.
+    stages : list of StageResult
+    solver : str
+    notes : list of str
+        Data problems reported and stages skipped.
+    """
+
+    model: str
+    values: dict
+    stages: list
+    solver: str
+    seconds: float
+    notes: list = field(default_factory=list)
+
+    @property
+    def success(self) -> bool:
+        return all(s.success for s in self.stages)
+
+    def stage(self, name: str) -> StageResult:
+        for s in self.stages:
+            if s.name == name:
+                return s
+        raise KeyError(name)
+
+    def summary(self) -> str:
+        """Readable multi-line summary."""
+        lines = [f"fit of {self.model} with {self.solver}: {len(self.stages)} stage(s) in {self.seconds:.2f} s"]
+        lines += [s.line() for s in self.stages]
+        lines += [f"note: {n}" for n in self.notes]
+        return "\n".join(lines)
+
+    def table(self) -> str:
+        """Markdown table: stage, channel, points, RMSE, NRMSE, iterations, status."""
+        rows = ["| stage | channel | points | fitted | RMSE | NRMSE | start RMSE | iterations | time [s] | status |",
+                "|---|---|---|---|---|---|---|---|---|---|"]
+        for s in self.stages:
+            rows.append(f"| {s.name} | {s.channel} | {s.n_points} | {len(s.fitted)} | {s.rmse:.4g} | "
+                        f"{100 * s.nrmse:.2f} % | {s.rmse_start:.4g} | {s.iterations} | {s.seconds:.2f} | "
+                        f"{'ok' if s.success else s.status} |")
+        return "\n".join(rows)
