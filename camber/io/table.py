@@ -3,7 +3,8 @@
 A column named ``alpha_deg`` holds ``alpha`` in degrees, ``Fz_lbf`` holds ``Fz`` in pound-force,
 ``p_psi`` pressure in psi, ``vx_kmh`` speed in km/h; a bare name (``alpha``, ``Fz``) is SI.
 The suffix is the text after the last underscore when it names a unit (see
-:mod:`camber.symbolic.units`; ``kmh`` is accepted for km/h); otherwise the whole header is the
+:mod:`camber.symbolic.units`; ``kmh`` is accepted for km/h and ``pct`` for percent, e.g.
+``kappa_pct``); otherwise the whole header is the
 name (``z_road`` is the SI column ``z_road``).  Lines starting with ``#`` are comments.  Rows with
 a missing or non-numeric value are reported by count and first line numbers and left out, never
 silently used.
@@ -25,7 +26,7 @@ from camber.symbolic.units import conversion_factor, known_units
 
 __all__ = ["Table", "read_table", "write_table", "split_unit"]
 
-_ALIASES = {"kmh": "km/h", "kph": "km/h", "ms": "m/s", "mps": "m/s", "Nm": "N*m", "pct": None}
+_ALIASES = {"kmh": "km/h", "kph": "km/h", "ms": "m/s", "mps": "m/s", "Nm": "N*m"}
 
 
 def split_unit(header: str) -> tuple[str, str | None]:
@@ -33,7 +34,7 @@ def split_unit(header: str) -> tuple[str, str | None]:
     name, sep, suffix = header.strip().rpartition("_")
     if sep and name:
         unit = _ALIASES.get(suffix, suffix)
-        if unit in known_units() or suffix in _ALIASES:
+        if unit in known_units() or suffix in _ALIASES or suffix == "pct":
             return name, unit
     return header.strip(), None
 
@@ -112,7 +113,8 @@ def read_table(path: str | Path, required: Sequence[str] = (), optional: Sequenc
         name, unit = split_unit(h)
         if name in units:
             raise CamberError(f"{path}:{head}: column '{name}' given twice ('{h}')")
-        factors.append(1.0 if unit is None else conversion_factor(unit, where=f"{path}:{head}: column '{h}'"))
+        factors.append(1.0 if unit is None else 0.01 if unit == "pct" else
+                       conversion_factor(unit, where=f"{path}:{head}: column '{h}'"))
         names.append(name)
         units[name] = unit
     missing = [r for r in required if r not in units]

@@ -31,7 +31,7 @@ from camber.symbolic.tyres.base import TyreModel
 
 from .data import TyreData
 from .least_squares import levenberg_marquardt
-from .residuals import ModelResidual
+from .residuals import ModelResidual, fit_cache_key
 from .result import FitResult, StageResult, confidence_intervals, group_errors
 from .stages import BOUNDS, Stage, stages_for
 
@@ -43,24 +43,59 @@ MF_VERSIONS = ("mf52", "mf61", "mf62")
 
 
 def determined_coefficients(J: np.ndarray, names: list[str], tol: float = 1e-7) -> list[str]:
-    """Names of the columns of J that are numerically independent (column-pivoted Gram-Schmidt on
-    columns scaled to unit norm; a column is kept while its remaining norm exceeds ``tol``)."""
+    """Names of the numerically independent columns of J.
+
+    A column-pivoted Cholesky factorisation of the Gram matrix of the unit-scaled columns (the
+    same selection as column-pivoted Gram-Schmidt on J, at the cost of an n x n problem): the
+    column with the largest remaining squared norm is taken while that norm exceeds ``tol``.
+    """
     norms = np.linalg.norm(J, axis=0)
-    live = [i for i in range(J.shape[1]) if norms[i] > 1e-12 * max(1.0, norms.max())]
+    live = [i for i in range(J.shape[1]) if norms[i] > 1e-12 * max(1.0, float(norms.max()))]
+    if not live:
+        return []
     A = J[:, live] / norms[live]
-    keep = []
-    R = A.copy()
-    remaining = list(range(A.shape[1]))
-    while remaining:
-        rn = np.linalg.norm(R[:, remaining], axis=0)
-        j = int(np.argmax(rn))
-        if rn[j] < tol ** 0.5:
+    G = A.T @ A
+    n = len(live)
+    d = np.diag(G).copy()
+    L = np.zeros((n, n))
+    keep: list[int] = []
+    for k in range(n):
+        rest = [i for i in range(n) if i not in keep]
+        j = max(rest, key=lambda i: d[i])
+        if d[j] < tol:
             break
-        col = remaining.pop(j)
-        q = R[:, col] / np.linalg.norm(R[:, col])
-        keep.append(col)
-        R[:, remaining] -= np.outer(q, q @ R[:, remaining])
+        L[j, k] = np.sqrt(d[j])
+        for i in rest:
+            if i != j:
+                L[i, k] = (G[i, j] - L[i, :k] @ L[j, :k]) / L[j, k]
+                d[i] -= L[i, k] ** 2
+        keep.append(j)
+        d[j] = -np.inf
     return [names[live[i]] for i in sorted(keep)]
+
+
+def _cached_parameters(key: str, build) -> dict:
+    """{coefficient: value} of the symbolic model, from the fit cache (or by building the model)."""
+    import json
+    import os
+    import tempfile
+
+    from camber.codegen.cache import cache_dir
+
+    path = cache_dir() / "residual" / f"model-{key[:32]}.json"
+    if path.exists():
+        try:
+            return {k: float(v) for k, v in json.loads(path.read_text()).items()}
+        except (ValueError, OSError):
+            pass
+    m = build()
+    params = {k: m.parameters[k].value for k in m.parameters}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    with os.fdopen(fd, "w") as fh:
+        json.dump(params, fh)
+    os.replace(tmp, path)
+    return params
 
 
 def _ipopt(res: ModelResidual, U: np.ndarray, y: np.ndarray, w: np.ndarray, x0, lo, hi, hessian: str,
@@ -155,12 +190,25 @@ def fit_tyre(data: TyreData, model: str | TyreModel = "mf61", mode: str | tuple 
         if missing:
             raise CamberError(f"fit_tyre: fixed quantit{'ies' if len(missing) > 1 else 'y'} {', '.join(missing)} "
                               "missing: give them in fixed= or in the start file")
-        tyre_model = magic_formula(values, model, combined=True, name=model, where="fit")
-        values = {**{k: tyre_model.parameters[k].value for k in tyre_model.parameters}, **values}
         stages = stages_for(mode)
+        pure_only = all(s.points in ("pure_x", "pure_y") for s in stages)   # then the pure-slip model suffices
+        model_key = fit_cache_key("magic_formula", model, pure_only, sorted(values.items()))
+        built: dict = {}
+
+        def build_model():
+            if "model" not in built:
+                built["model"] = magic_formula(values_start, model, combined=not pure_only, name=model, where="fit")
+            return built["model"]
+
+        values_start = dict(values)
+        coefficient_defaults = _cached_parameters(model_key, build_model)
+        values = {**coefficient_defaults, **values}
+        tyre_model = build_model
         name = model
     elif isinstance(model, TyreModel):
         tyre_model = model
+        model_key = None
+        coefficient_defaults = {k: model.parameters[k].value for k in model.parameters}
         values = {**{k: model.parameters[k].value for k in model.parameters}, **values}
         stages = [Stage(f"{c.lower()}", c, c, "all", tuple(model.parameter_names))
                   for c in ("Fx", "Fy", "Mz", "Mx", "My") if c in model.outputs and c in data.outputs]
@@ -184,7 +232,7 @@ def fit_tyre(data: TyreData, model: str | TyreModel = "mf61", mode: str | tuple 
         y_all = data.outputs[stage.channel]
         mask = stage.select(data.inputs) & np.isfinite(y_all)
         sub = data.select(mask)
-        candidates = [k for k in stage.coefficients if k in tyre_model.parameters and k not in held_always]
+        candidates = [k for k in stage.coefficients if k in coefficient_defaults and k not in held_always]
         if len(sub) < max(2 * len(candidates), 8) and len(sub) < 8:
             notes.append(f"stage {stage.name} skipped: only {len(sub)} {stage.points} points with {stage.channel}")
             continue
@@ -195,25 +243,42 @@ def fit_tyre(data: TyreData, model: str | TyreModel = "mf61", mode: str | tuple 
         y = sub.outputs[stage.channel]
         wch = (weights or {}).get(stage.channel, 1.0)
         w = np.broadcast_to(np.asarray(wch, float), (len(data),))[mask] if np.ndim(wch) else np.full(len(sub), float(wch))
-        res0 = ModelResidual(tyre_model, stage.output, candidates, values)
+        key = None if model_key is None else fit_cache_key(
+            model_key, stage.output, sorted((k, v) for k, v in values.items() if k not in candidates))
+        res = ModelResidual(tyre_model, stage.output, candidates, values, cache_key=key)
         theta0 = np.array([values[k] for k in candidates])
-        y0, J0 = res0.evaluate(U, theta0)
+        y0, J0 = res.evaluate(U, theta0)
         fitted = determined_coefficients(J0 * w[:, None], candidates)
         held = [k for k in candidates if k not in fitted]
-        res = ModelResidual(tyre_model, stage.output, fitted, values)
-        x0 = np.array([values[k] for k in fitted])
+        idx = np.array([candidates.index(k) for k in fitted], int)
+        every = len(idx) == len(candidates)
+
+        def evaluate(th, jacobian=True):
+            full = theta0.copy()
+            full[idx] = th
+            out = res.evaluate(U, full, jacobian)
+            if not jacobian:
+                return out
+            return out if every else (out[0], out[1][:, idx])
+
+        x0 = theta0[idx]
         lo = np.array([bounds.get(k, (-np.inf, np.inf))[0] for k in fitted])
         hi = np.array([bounds.get(k, (-np.inf, np.inf))[1] for k in fitted])
         rmse_start = float(np.sqrt(np.mean((y0 - y) ** 2)))
         if solver == "lm":
-            out = levenberg_marquardt(lambda th: (lambda yj: (yj[0] - y, yj[1]))(res.evaluate(U, th)),
-                                      x0, lo, hi, weights=w, loss=loss, max_iter=max_iter)
+            out = levenberg_marquardt(lambda th: (lambda yj: (yj[0] - y, yj[1]))(evaluate(th)),
+                                      x0, lo, hi, weights=w, loss=loss, max_iter=max_iter,
+                                      initial=(y0 - y, J0[:, idx]))
             x, its, evals, status, ok = out.x, out.iterations, out.evaluations, out.status, out.success
         else:
-            x, its, status, ok = _ipopt(res, U, y, w, x0, lo, hi, hessian, max_iter, loss)
+            x, its, status, ok = _ipopt(ModelResidual(res.model, stage.output, fitted, values),
+                                        U, y, w, x0, lo, hi, hessian, max_iter, loss)
             evals = its + 1
-        yf, Jf = res.evaluate(U, x)
-        r = yf - y
+        if solver == "lm":
+            r, Jf = out.residual, out.jacobian
+        else:
+            yf, Jf = evaluate(x)
+            r = yf - y
         ci = confidence_intervals(Jf * w[:, None], r * w)
         values.update(dict(zip(fitted, x.tolist())))
         rng = float(np.ptp(y)) or 1.0

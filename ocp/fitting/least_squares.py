@@ -45,7 +45,7 @@ def _robust_weights(r: np.ndarray, delta: float | None) -> np.ndarray:
 def levenberg_marquardt(fun: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], x0, lower=None, upper=None,
                         weights=None, loss: str = "linear", huber_delta: float | None = None,
                         max_iter: int = 200, tol: float = 1e-10, lambda0: float = 1e-3,
-                        callback: Callable | None = None) -> LMResult:
+                        callback: Callable | None = None, initial: tuple | None = None) -> LMResult:
     """Solve the least-squares problem.
 
     Parameters
@@ -62,14 +62,17 @@ def levenberg_marquardt(fun: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray
     max_iter, tol, lambda0 : see the module docstring.
     callback : callable, optional
         ``callback(iteration, x, cost)`` after each accepted step.
+    initial : (r, J), optional
+        The residual and Jacobian at ``x0`` if the caller has them already.
     """
     x = np.asarray(x0, float).copy()
     n = x.size
     lo = np.full(n, -np.inf) if lower is None else np.asarray(lower, float)
     hi = np.full(n, np.inf) if upper is None else np.asarray(upper, float)
     x = np.clip(x, lo, hi)
-    r, J = fun(x)
+    r, J = fun(x) if initial is None or np.any(x != np.asarray(x0, float)) else initial
     w = np.ones_like(r) if weights is None else np.asarray(weights, float)
+    uniform = bool(np.all(w == 1.0))
     evals = 1
 
     def costs(r_, rw_):
@@ -81,9 +84,13 @@ def levenberg_marquardt(fun: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray
     status, success = "maximum iterations reached", False
     it = 0
     for it in range(1, max_iter + 1):
-        Jw = J * rw[:, None]
-        A = Jw.T @ Jw
-        g = Jw.T @ (rw * r)
+        if uniform and loss == "linear":      # no weights: skip the N x n weighted copy
+            A = J.T @ J
+            g = J.T @ r
+        else:
+            Jw = J * rw[:, None]
+            A = Jw.T @ Jw
+            g = Jw.T @ (rw * r)
         diag = np.maximum(np.diag(A), 1e-12 * max(1.0, float(np.max(np.diag(A)))))
         improved = False
         for _ in range(30):

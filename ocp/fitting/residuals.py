@@ -4,13 +4,22 @@ The model expression of one output (e.g. MF ``Fy0``) is translated to CasADi SX 
 coefficients as symbols and every other coefficient folded in as a number; CasADi's AD gives the
 Jacobian with respect to the fitted coefficients; :func:`camber.codegen.numpy_emit.numpy_function`
 turns value and Jacobian into one vectorised NumPy function.  Data stay NumPy arrays (passed as
-inputs, never baked in as constants) and are evaluated in cache-sized chunks.
+inputs, never baked in as constants) and are evaluated in cache-sized chunks.  The generated code
+is cached on disk (``$CAMBER_CACHE_DIR/residual``) keyed by the model, the fixed coefficient
+values and camber's source, so a repeated fit skips SymPy and CasADi altogether.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
+import os
+import tempfile
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Mapping, Sequence
+from functools import lru_cache
+from pathlib import Path
+from typing import Callable, Mapping, Sequence
 
 import casadi as ca
 import numpy as np
@@ -21,9 +30,54 @@ from camber.codegen.translate import to_casadi
 from camber.symbolic.errors import CamberError
 from camber.symbolic.tyres.base import STANDARD_INPUTS, TyreModel
 
-__all__ = ["ModelResidual", "CHUNK"]
+__all__ = ["ModelResidual", "CHUNK", "fit_cache_key"]
+
+
+def fit_cache_key(*parts) -> str:
+    """A key for generated residual code: the parts (model version, options, fixed values ...), the
+    source of camber's symbolic, codegen and fitting code, and the CasADi version."""
+    h = hashlib.sha256(repr(parts).encode())
+    h.update(_source_digest().encode())
+    return h.hexdigest()
+
+
+@lru_cache(maxsize=1)
+def _source_digest() -> str:
+    import camber.codegen as codegen
+    import camber.symbolic as symbolic
+
+    h = hashlib.sha256(ca.__version__.encode())
+    for pkg in (symbolic, codegen):
+        for f in sorted(Path(pkg.__file__).parent.rglob("*.py")):
+            h.update(f.read_bytes())
+    h.update(Path(__file__).read_bytes())
+    return h.hexdigest()
+
+
+def _entry(key: str, output: str, fitted: list) -> Path:
+    from camber.codegen.cache import cache_dir
+
+    digest = hashlib.sha256(f"{key}|{output}|{fitted}".encode()).hexdigest()[:32]
+    return cache_dir() / "residual" / f"{digest}.json"
+
+
+def _store(path: Path, payload: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    with os.fdopen(fd, "w") as fh:
+        json.dump(payload, fh)
+    os.replace(tmp, path)
+
+
+def _load(source: str):
+    namespace = {"np": np}
+    exec(compile(source, "<cached residual>", "exec"), namespace)
+    fn = next(v for k, v in namespace.items() if k.endswith("_numpy"))
+    fn.source = source
+    return fn
 
 CHUNK = 4096   # points per NumPy evaluation
+_POOL = ThreadPoolExecutor(max_workers=2)
 
 
 @dataclass
@@ -41,13 +95,39 @@ class ModelResidual:
         Value of every coefficient (SI): the start for fitted ones, fixed for the rest.
     """
 
-    model: TyreModel
+    model: TyreModel | Callable[[], TyreModel]
     output: str
     fitted: Sequence[str]
     values: Mapping[str, float]
+    cache_key: str | None = None
 
     def __post_init__(self):
         self.fitted = list(self.fitted)
+        self._function = None
+        if self.cache_key is not None:
+            entry = _entry(self.cache_key, self.output, self.fitted)
+            if entry.exists():
+                try:
+                    sources = json.loads(entry.read_text())
+                    self._numpy, self._value = (_load(src) for src in (sources["fj"], sources["f"]))
+                    return
+                except Exception:  # corrupt entry: rebuild it
+                    pass
+        self._build()
+        if self.cache_key is not None:
+            _store(_entry(self.cache_key, self.output, self.fitted),
+                   {"fj": self._numpy.source, "f": self._value.source})
+
+    @property
+    def function(self) -> ca.Function:
+        """The CasADi Function (u, theta) -> (y, J) (built on demand after a cache hit)."""
+        if self._function is None:
+            self._build()
+        return self._function
+
+    def _build(self) -> None:
+        if callable(self.model) and not isinstance(self.model, TyreModel):
+            self.model = self.model()
         missing = [k for k in self.fitted if k not in self.model.parameters]
         if missing:
             raise CamberError(f"model '{self.model.name}' has no coefficient {', '.join(missing)} "
@@ -59,20 +139,32 @@ class ModelResidual:
             sym = sp.Symbol(name, real=True)
             symbols[sym] = th[self.fitted.index(name)] if name in self.fitted else ca.SX(float(self.values[name]))
         (y,) = to_casadi([self.model.expression(self.output)], symbols)
-        self.function = ca.Function(f"residual_{self.output}", [u, th], [y, ca.densify(ca.jacobian(y, th))],
-                                    ["u", "theta"], ["y", "J"])
-        self._numpy = numpy_function(self.function)
+        self._function = ca.Function(f"residual_{self.output}", [u, th], [y, ca.densify(ca.jacobian(y, th))],
+                                     ["u", "theta"], ["y", "J"])
+        self._numpy = numpy_function(self._function)
         self._value = numpy_function(ca.Function(f"value_{self.output}", [u, th], [y]))
 
     def evaluate(self, U: np.ndarray, theta: np.ndarray, jacobian: bool = True):
-        """y (N,) and J (N, n_theta) at the 7 x N input matrix U."""
+        """y (N,) and J (N, n_theta) at the 7 x N input matrix U.
+
+        Chunks of :data:`CHUNK` points are shared between two threads (NumPy releases the GIL in
+        its array operations, so the two cores both work).
+        """
         n = U.shape[1]
         y = np.empty(n)
         J = np.empty((n, len(self.fitted))) if jacobian else None
         fn = self._numpy if jacobian else self._value
-        for s in range(0, n, CHUNK):
+
+        def work(s):
             out = fn(U[:, s:s + CHUNK], theta)
             y[s:s + CHUNK] = out[0][0]
             if jacobian:
                 J[s:s + CHUNK] = out[1].T
+
+        starts = range(0, n, CHUNK)
+        if n > 4 * CHUNK:
+            list(_POOL.map(work, starts))
+        else:
+            for s in starts:
+                work(s)
         return (y, J) if jacobian else y
