@@ -89,7 +89,7 @@ def accepted_suffixes(name: str) -> list[str]:
         base, unit = split_unit(f"{name}_{suffix}")
         if base != name:
             continue
-        if unit is None:            # 'pct' (percent): only for the dimensionless slip
+        if unit in (None, "pct"):   # 'pct' (percent): only for the dimensionless slip
             if SI_UNIT[name] == "":
                 out.append(suffix)
         elif dimension(unit) == SI_UNIT[name]:
@@ -126,7 +126,7 @@ def _check_headers(path: Path, head: int, headers: list[str]) -> dict[str, str]:
                                   f"accepted: {', '.join(ok) if ok else f'none (give {base} in SI, bare name)'}")
             continue
         if name != h and suffix not in accepted_suffixes(name):
-            what = "percent" if unit is None else f"'{unit}' ({dimension(unit) or 'dimensionless'})"
+            what = "percent" if unit in (None, "pct") else f"'{unit}' ({dimension(unit) or 'dimensionless'})"
             raise CamberError(f"{path}:{head}: column '{h}': {what} is not a unit of {name} "
                               f"({SI_UNIT[name] or 'dimensionless'}); accepted suffixes: "
                               f"{', '.join(accepted_suffixes(name)) or 'none (bare name, SI)'}")
@@ -240,8 +240,6 @@ def read_tyre_data(path: str | Path, *, channels: Iterable[str] | None = None) -
     if ignored:
         notes.append(f"{path}: ignored column(s) {', '.join(ignored)}")
     inputs = {k: table[k].copy() for k in INPUTS if k in found}
-    if found["kappa"].endswith("_pct") and table.units.get("kappa") is None:
-        inputs["kappa"] *= 0.01        # table.py reads '_pct' without scaling
     outputs = {c: table[c].copy() for c in present}
     lines = np.asarray(table.lines)
 
