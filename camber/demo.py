@@ -22,7 +22,7 @@ from camber.models import compiled, model
 __all__ = ["run_demo"]
 
 FILES = ["report.md", "quarter_car_equations.tex", "quarter_car_bump.png", "quarter_car_random_road.png",
-         "quarter_car_bump.csv", "half_car_bump.png", "tyres"]
+         "quarter_car_bump.csv", "half_car_bump.png", "tyres", "fit"]
 DEMO_TIR = "mf61_example.tir"
 DEMO_CLASSIC = "pacejka87_fy"
 
@@ -83,6 +83,69 @@ def _tyre_section(out: Path, force: bool) -> list[str]:
     return lines + rows + ["", f"![{DEMO_CLASSIC}](tyres/{DEMO_CLASSIC}/tyre_fy_alpha.png)", ""]
 
 
+def _fit_section(out: Path, force: bool, progress) -> list[str]:
+    """MF 6.1 fitted to synthetic data from a bundled .tir (perturbed start), with its report; and
+    the classic models fitted to the 1988 Appendix A data."""
+    from camber.fitting import fit
+    from camber.io.tir import read_tir
+    from camber.io.tyre_data import synthetic_data
+    from camber.tyres import _resolve
+
+    lines = ["## 6. Fitting", ""]
+    data = synthetic_data(DEMO_TIR, mode="all", noise=0.01, seed=0)
+    truth = read_tir(_resolve(DEMO_TIR)).values_si()
+    perturbed = ("PCX1", "PDX1", "PKX1", "PCY1", "PDY1", "PKY1", "PKY2", "PEY1", "QBZ1", "QDZ1", "RBX1", "RBY1")
+    start_tir = out / "fit" / "start_perturbed.tir"
+    start_tir.parent.mkdir(parents=True, exist_ok=True)
+    tir = read_tir(_resolve(DEMO_TIR))
+    for k in perturbed:
+        tir.set(k, 1.2 * truth[k])
+    tir.write(start_tir, force=True)
+    t0 = time.perf_counter()
+    result = fit(data, "mf61", "all", start=start_tir, out=out / "fit" / "mf61_fitted.tir", report=out / "fit" / "mf61",
+                 force=True, progress=lambda line: progress("   " + line.strip()))
+    t_fit = time.perf_counter() - t0
+    noise = {c: 0.01 * float(np.max(np.abs(data.outputs[c]))) for c in data.outputs}
+    lines += [f"{len(data)} points generated from `{DEMO_TIR}` (pure lateral, pure longitudinal and combined sweeps at "
+              f"3 loads x 3 cambers) with 1 % noise; start: the same file with {len(perturbed)} coefficients x 1.2. "
+              f"Fitted in MF-Tool order in {t_fit:.1f} s (report included); written to `fit/mf61_fitted.tir` before "
+              f"the report `fit/mf61/report.md` was drawn.", "", result.table(), "",
+              "Noise standard deviations: " + ", ".join(f"{c} {v:.3g}" for c, v in noise.items()) +
+              " (the fit's RMSE should sit at these).", "",
+              "| coefficient | truth | start | fitted | 95 % CI (+/-) |", "|---|---|---|---|---|"]
+    for k in perturbed:
+        for st in result.stages:
+            if k in st.values:
+                lines.append(f"| {k} | {truth[k]:.5g} | {st.start[k]:.5g} | {st.values[k]:.5g} | {st.ci[k]:.2g} |")
+                break
+    lines += ["", "![fy0 fit](fit/mf61/fit_fy0.png)", ""]
+    try:
+        lines += _classic_fit_lines(out, force)
+    except Exception as exc:  # pragma: no cover - reported in the report, not hidden
+        lines += [f"(classic fits unavailable: {exc})", ""]
+    return lines
+
+
+def _classic_fit_lines(out: Path, force: bool) -> list[str]:
+    """Pacejka 1987 and the polynomial fitted to the 1988 lateral data (zero longitudinal slip)."""
+    from camber.fitting import fit
+    from camber.io.tyre_data import maalej1988_data
+
+    data = maalej1988_data()["fy_vs_slip"]
+    lbf = 4.4482216152605
+    rows = ["Maalej (1988) Appendix A lateral force at zero longitudinal slip (one load, 800 lbf, 5 slip "
+            "angles), fitted with the classic models (parameter sets written to `fit/*.toml`):", "",
+            "| model | RMSE [lbf] | start RMSE [lbf] | coefficients fitted | time [s] |", "|---|---|---|---|---|"]
+    for family in ("pacejka87", "polynomial"):
+        t0 = time.perf_counter()
+        r = fit(data, family, out=out / "fit" / f"maalej1988_{family}.toml", force=True)
+        st = r.stages[0]
+        start = f"{st.rmse_start / lbf:.1f}" if np.isfinite(st.rmse_start) else "-"
+        rows.append(f"| {family} | {st.rmse / lbf:.1f} | {start} | {len(st.fitted)} | {time.perf_counter() - t0:.2f} |")
+    return rows + ["", "The full model comparison (accuracy and time per model, against Maalej's Table 3.4) is in "
+                   "`docs/fitting.md`.", ""]
+
+
 def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = print) -> Path:
     """Run the demo into directory ``out``; return the path of the report."""
     out = Path(out)
@@ -96,7 +159,7 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
     lines = ["# camber demo", ""]
 
     # 1. derive -------------------------------------------------------------------------------
-    progress("1/5 deriving the quarter car (Lagrange and Newton-Euler)")
+    progress("1/6 deriving the quarter car (Lagrange and Newton-Euler)")
     t0 = time.perf_counter()
     qc = model("quarter_car")
     t_derive = time.perf_counter() - t0
@@ -118,7 +181,7 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
               f"Operations: {counts}. LaTeX: `quarter_car_equations.tex`.", ""]
 
     # 2. compile and linearise -------------------------------------------------------------------
-    progress("2/5 compiling (CasADi) and linearising about static equilibrium")
+    progress("2/6 compiling (CasADi) and linearising about static equilibrium")
     t0 = time.perf_counter()
     cm, hit = compiled("quarter_car")
     t_compile = time.perf_counter() - t0
@@ -144,7 +207,7 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
               f"{modes[1][2]:.3f} | undamped (c_s = 0) {f_undamped[1]:.3f} Hz; digest §1.8: 11.75 Hz, 0.45 |", ""]
 
     # 3. simulate ------------------------------------------------------------------------------
-    progress("3/5 simulating a bump at 10 m/s and an ISO 8608 class C road at 20 m/s")
+    progress("3/6 simulating a bump at 10 m/s and an ISO 8608 class C road at 20 m/s")
     inputs, T = maneuver_inputs(cm, "bump", 10.0)
     t = np.linspace(0, T, int(T / 1e-3) + 1)
     t0 = time.perf_counter()
@@ -174,7 +237,7 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
               "![random road](quarter_car_random_road.png)", ""]
 
     # 4. half car ------------------------------------------------------------------------------
-    progress("4/5 half car over the same bump")
+    progress("4/6 half car over the same bump")
     hc, _ = compiled("half_car")
     inputs, T = maneuver_inputs(hc, "bump", 10.0)
     t = np.linspace(0, T, int(T / 1e-3) + 1)
@@ -190,8 +253,12 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
               "![half car](half_car_bump.png)", ""]
 
     # 5. tyres ---------------------------------------------------------------------------------
-    progress(f"5/5 tyres: {DEMO_TIR} (Magic Formula) and Maalej's {DEMO_CLASSIC} (Table 3.3)")
+    progress(f"5/6 tyres: {DEMO_TIR} (Magic Formula) and Maalej's {DEMO_CLASSIC} (Table 3.3)")
     lines += _tyre_section(out, force)
+
+    # 6. fitting --------------------------------------------------------------------------------
+    progress("6/6 fitting: MF 6.1 to synthetic rig data; Pacejka 1987 and the polynomial to Maalej's data")
+    lines += _fit_section(out, force, progress)
     lines += [f"Total demo time {time.perf_counter() - t_start:.1f} s.", ""]
     report = out / "report.md"
     with atomic_write(report, force=force) as fh:

@@ -22,7 +22,13 @@ def _model_values(result: FitResult, data: TyreData, stage) -> np.ndarray:
     if result.model in ("mf52", "mf61", "mf62"):
         model = magic_formula(result.values, result.model, combined=True)
     else:
-        model = result.values["__model__"]
+        from camber.symbolic.tyres.classic import build_classic
+        from camber.symbolic.parameters import Parameter, ParameterSet
+
+        base = build_classic(result.model)
+        model = build_classic(result.model, ParameterSet(result.model, [
+            Parameter(k, float(result.values.get(k, base.parameters[k].value)), base.parameters[k].unit)
+            for k in base.parameters]))
     t = compile_tyre(model)
     U = data.input_matrix(result.values.get("LONGVL", 10.0), result.values.get("NOMPRES", 0.0) or 0.0)
     return t.forces(*U[:6], outputs=(stage.output,))[stage.output]

@@ -29,12 +29,79 @@ DEFAULT_START = "pacejka_book_defaults.tir"
 _FITTYP = {"mf52": 6, "mf61": 61, "mf62": 62}
 
 
-def _data(data) -> TyreData:
-    if isinstance(data, TyreData):
-        return data
-    from camber.io.tyre_data import read_tyre_data
+def _data(data, split: bool | None, progress) -> TyreData:
+    """Read the data; split a continuous rig log into steady sweeps (``split=True``, or ``None``
+    and the file has a time column) and keep the points inside the bins."""
+    from camber.io.tyre_data import read_tyre_data, split_sweeps
 
-    return read_tyre_data(data)
+    d = data if isinstance(data, TyreData) else read_tyre_data(data)
+    timed = any("ignored column" in n and any(f"{t}" in n.split("column(s)")[-1].replace(",", " ").split()
+                                              for t in ("t", "time", "t_s", "time_s")) for n in d.notes)
+    if split or (split is None and timed):
+        sweeps = split_sweeps(d)
+        if progress is not None:
+            for line in sweeps.summary().splitlines():
+                progress(line)
+        kept = np.zeros(len(d), bool)
+        line_index = {int(v): i for i, v in enumerate(d.lines)}
+        for sw in sweeps:
+            kept[[line_index[int(v)] for v in sw.data.lines]] = True
+        notes = list(d.notes) + [f"split into {len(sweeps)} steady bins; kept {int(kept.sum())} of {len(d)} points"]
+        d = d.select(kept)
+        d.notes = notes
+    return d
+
+
+CLASSIC_NAMES = {"pacejka87": "pacejka87_fy", "segel": "segel", "dugoff": "dugoff", "polynomial": "polynomial_fy"}
+
+
+def _mirrored(d: TyreData) -> TyreData:
+    """Lateral data given at positive slip angles only, completed by odd symmetry (-alpha, -Fy):
+    for the odd classic models this is the same least-squares problem, and it gives the stage
+    enough points."""
+    if np.any(d.inputs["alpha"] < 0):
+        return d
+    inputs = {k: np.concatenate([v, -v if k == "alpha" else v]) for k, v in d.inputs.items()}
+    outputs = {k: np.concatenate([v, -v if k in ("Fy", "Mz") else v]) for k, v in d.outputs.items()}
+    return TyreData(inputs, outputs, np.concatenate([d.lines, d.lines]), d.source,
+                    list(d.notes) + ["lateral points mirrored to negative slip angles (odd model)"])
+
+
+def _fit_classic(d: TyreData, family: str, progress, **options):
+    """Fit a classic model family; returns (FitResult, fitted ParameterSet).
+
+    pacejka87, segel, polynomial: the lateral force at zero longitudinal slip; dugoff: Fx and Fy
+    together on every point.  The polynomial uses Maalej's two-stage linear least squares.
+    """
+    from camber.codegen.tyres import compile_tyre
+    from camber.ocp.fitting.classic import fit_classic, fit_polynomial, fitted_classic
+    from camber.ocp.fitting.result import StageResult
+    from camber.symbolic.tyres.classic import build_classic
+
+    name = CLASSIC_NAMES[family]
+    if family == "dugoff":
+        result = fit_classic(d, name, joint=True, **options)
+        return result, fitted_classic(result).parameters
+    if "Fy" not in d.outputs:
+        raise CamberError(f"{d.source or 'data'}: model '{family}' fits the lateral force; the data have no Fy")
+    pure = d.select((np.abs(d.inputs["kappa"]) < 1e-6) & np.isfinite(d.outputs["Fy"]))
+    if len(pure) < 3:
+        raise CamberError(f"{d.source or 'data'}: fewer than 3 points with Fy at zero longitudinal slip")
+    if family == "polynomial":
+        t0 = time.perf_counter()
+        pset, info = fit_polynomial(pure, "Fy")
+        model = build_classic(name, pset)
+        y = compile_tyre(model).forces(*pure.input_matrix(10.0, 0.0)[:6], outputs=("Fy",))["Fy"]
+        r = y - pure.outputs["Fy"]
+        rmse = float(np.sqrt(np.mean(r**2)))
+        stage = StageResult("fy", "Fy", "Fy", list(pset), [], {k: pset[k].value for k in pset}, {}, {}, len(pure),
+                            rmse, rmse / (float(np.ptp(pure.outputs["Fy"])) or 1.0), float("nan"), 1, 1,
+                            "two-stage linear least squares (Maalej 1988, Eqs. 3.8-3.9)", True,
+                            time.perf_counter() - t0, [])
+        return FitResult(name, stage.values, [stage], "linear least squares", stage.seconds,
+                         list(pure.notes) + list(getattr(info, "notes", []))), pset
+    result = fit_classic(_mirrored(pure), name, progress=progress, **options)
+    return result, fitted_classic(result).parameters
 
 
 def write_fitted_tir(result: FitResult, template, path, force: bool = False) -> Path:
@@ -63,7 +130,7 @@ def write_fitted_tir(result: FitResult, template, path, force: bool = False) -> 
 
 
 def fit(data, model: str = "mf61", mode: str = "all", start=None, out=None, report=None,
-        fixed: Mapping[str, float] | None = None, force: bool = False,
+        fixed: Mapping[str, float] | None = None, force: bool = False, split: bool | None = None,
         progress: Callable[[str], None] | None = None, **options) -> FitResult:
     """Fit a tyre model to data; optionally write the result and a report.
 
@@ -79,13 +146,17 @@ def fit(data, model: str = "mf61", mode: str = "all", start=None, out=None, repo
         fixed quantities FNOMIN [N], UNLOADED_RADIUS [m], LONGVL [m/s], NOMPRES [Pa] must be
         given in ``fixed``.
     out : path, optional
-        Where to write the fitted set (.tir for the Magic Formula, .toml for classic models).
+        Where to write the fitted set (.tir for the Magic Formula, .toml for classic models:
+        the fitted parameter set in camber's TOML format).
     report : path, optional
         Directory for the report (figures and ``report.md``).
     fixed : mapping, optional
         Values of the fixed quantities (override the start file's).
     force : bool
         Overwrite existing output.
+    split : bool, optional
+        Split a continuous rig log into steady sweeps by load, camber, pressure and speed bins
+        (default: when the file has a time column ``t``/``time``); the bin table is reported.
     **options
         Passed to :func:`camber.ocp.fitting.fit_tyre` (solver, loss, bounds, weights, hold, ...).
     """
@@ -98,7 +169,7 @@ def fit(data, model: str = "mf61", mode: str = "all", start=None, out=None, repo
             raise CamberError(f"{out}: {'Magic Formula fits are written as .tir' if suffix == '.tir' else 'classic models are written as TOML parameter sets'}; use a {suffix} file")
     if report is not None and (Path(report) / "report.md").exists() and not force:
         raise CamberError(f"{Path(report) / 'report.md'}: exists; use --force to overwrite")
-    d = _data(data)
+    d = _data(data, split, progress)
     if model in MF_MODELS:
         from camber.io.tir import read_tir
         from camber.tyres import _resolve
@@ -114,14 +185,10 @@ def fit(data, model: str = "mf61", mode: str = "all", start=None, out=None, repo
         if out is not None:
             write_fitted_tir(result, template, out, force=force)
     else:
-        from camber.ocp.fitting.classic import fit_classic_family
-
-        result = fit_classic_family(d, model, progress=progress, **options)
+        result, parameter_set = _fit_classic(d, model, progress, **options)
         if out is not None:
-            from camber.ocp.fitting.classic import classic_parameter_toml
-
             with atomic_write(out, "w", force=force) as fh:
-                fh.write(classic_parameter_toml(result))
+                fh.write(parameter_set.to_toml())
     if report is not None:
         from camber.fit_report import write_report
 

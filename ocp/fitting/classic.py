@@ -465,8 +465,9 @@ def fit_classic(data: TyreData, name: str, start: ParameterSet | Mapping[str, fl
     Returns
     -------
     FitResult
-        ``model`` is ``name``; ``values`` every coefficient (SI).  :func:`fitted_classic` builds
-        the fitted TyreModel.
+        ``model`` is ``name``; ``values`` every coefficient (SI); ``seconds`` the wall time of
+        the whole call (model build, code generation, solve) [s].  :func:`fitted_classic` builds
+        the fitted TyreModel (give it the same ``start`` and ``options``).
     """
     t0 = time.perf_counter()
     pset = classic_start(name, start)

@@ -289,4 +289,6 @@ def fit_tyre(data: TyreData, model: str | TyreModel = "mf61", mode: str | tuple 
         results.append(sr)
         if progress is not None:
             progress(sr.line())
+    if not results:
+        raise CamberError(f"{data.source or 'tyre data'}: nothing to fit: " + "; ".join(notes[-len(stages):]))
     return FitResult(name, values, results, solver, time.perf_counter() - t_all, notes)

@@ -11,11 +11,19 @@ def test_demo_writes_report_with_figures(tmp_path, capsys):
     report = (out / "report.md").read_text()
     for fig in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report):
         assert (out / fig).read_bytes()[:4] == b"\x89PNG"
-    assert len(re.findall(r"!\[", report)) == 8          # 3 vehicle figures, 4 MF tyre figures, 1 classic
+    assert len(re.findall(r"!\[", report)) == 9          # 3 vehicle, 4 MF tyre, 1 classic tyre, 1 fit figure
     # Maalej Table 3.3 curves: every computed value equals the digest's recomputed one in brackets
     pairs = re.findall(r"(-?\d+) \[(-?\d+)\]", report)
     assert len(pairs) == 12 and all(a == b for a, b in pairs)
     assert "Magic Formula 6.1" in report
+    # fitting section: the MF fit reaches the noise level, written before its report; 1988 data fits
+    # beat the published constants
+    assert (out / "fit" / "mf61_fitted.tir").exists() and (out / "fit" / "mf61" / "report.md").exists()
+    fy0 = re.search(r"\| fy0 \| Fy \| \d+ \| \d+ \| ([\d.]+) \|", report)
+    noise = re.search(r"Fy ([\d.]+)", report.split("Noise standard deviations:")[1])
+    assert fy0 and noise and abs(float(fy0.group(1)) / float(noise.group(1)) - 1) < 0.15
+    sine = re.search(r"\| pacejka87 \| ([\d.]+) \| ([\d.]+) \|", report)
+    assert sine and float(sine.group(1)) < float(sine.group(2))
     # the static tyre deflection row: camber's value equals the closed form to the printed digits
     row = re.search(r"tyre static deflection \[mm\] \| ([\d.]+) \| .* = ([\d.]+)", report)
     assert row and row.group(1) == row.group(2) == "15.778"
