@@ -11,7 +11,7 @@ from camber.ocp.fitting import FitResult, TyreData
 
 __all__ = ["write_report"]
 
-_SLIP = {"pure_x": "kappa", "pure_y": "alpha", "combined": "kappa", "all": "alpha"}
+_SLIP = {"pure_x": "kappa", "pure_y": "alpha", "with_alpha": "kappa", "with_kappa": "kappa", "all": "alpha"}
 
 
 def _model_values(result: FitResult, data: TyreData, stage) -> np.ndarray:

@@ -191,7 +191,7 @@ def fit_tyre(data: TyreData, model: str | TyreModel = "mf61", mode: str | tuple 
             raise CamberError(f"fit_tyre: fixed quantit{'ies' if len(missing) > 1 else 'y'} {', '.join(missing)} "
                               "missing: give them in fixed= or in the start file")
         stages = stages_for(mode)
-        pure_only = all(s.points in ("pure_x", "pure_y") for s in stages)   # then the pure-slip model suffices
+        pure_only = all(s.output in ("Fx0", "Fy0") for s in stages)   # then the pure-slip model suffices
         model_key = fit_cache_key("magic_formula", model, pure_only, sorted(values.items()))
         built: dict = {}
 
@@ -234,7 +234,9 @@ def fit_tyre(data: TyreData, model: str | TyreModel = "mf61", mode: str | tuple 
         sub = data.select(mask)
         candidates = [k for k in stage.coefficients if k in coefficient_defaults and k not in held_always]
         if len(sub) < max(2 * len(candidates), 8) and len(sub) < 8:
-            notes.append(f"stage {stage.name} skipped: only {len(sub)} {stage.points} points with {stage.channel}")
+            what = {"pure_x": "pure longitudinal", "pure_y": "pure lateral", "with_alpha": "combined-slip (alpha != 0)",
+                    "with_kappa": "combined-slip (kappa != 0)", "all": ""}[stage.points]
+            notes.append(f"stage {stage.name} skipped: only {len(sub)} {what} points with {stage.channel}")
             continue
         if not candidates:
             notes.append(f"stage {stage.name} skipped: no free coefficients")
@@ -273,6 +275,7 @@ def fit_tyre(data: TyreData, model: str | TyreModel = "mf61", mode: str | tuple 
         else:
             x, its, status, ok = _ipopt(ModelResidual(res.model, stage.output, fitted, values),
                                         U, y, w, x0, lo, hi, hessian, max_iter, loss)
+            x = np.clip(x, lo, hi)   # IPOPT relaxes bounds by ~1e-8
             evals = its + 1
         if solver == "lm":
             r, Jf = out.residual, out.jacobian

@@ -5,7 +5,8 @@ Minimises  0.5 sum_i rho(w_i r_i(theta)^2)  with r = model - data, theta within 
 * Gauss-Newton Hessian J^T J, Marquardt damping lambda diag(J^T J) (Fletcher's scale-invariant
   form), accepted steps shrink lambda, rejected ones grow it; ``lambda0 = 0`` and no rejection
   gives plain Gauss-Newton.
-* Bounds by projection of each trial point onto the box.
+* Bounds by an active set: coefficients on a bound whose descent direction points outwards are
+  left out of the step, the others are solved for, and the trial point is projected onto the box.
 * Huber loss by iteratively reweighted least squares: weights min(1, delta/|w r|), delta in the
   residual's units (default 1.345 x the robust scale of the current residuals).
 * Stops when the relative cost decrease and the relative step are below ``tol`` or after
@@ -92,10 +93,15 @@ def levenberg_marquardt(fun: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray
             A = Jw.T @ Jw
             g = Jw.T @ (rw * r)
         diag = np.maximum(np.diag(A), 1e-12 * max(1.0, float(np.max(np.diag(A)))))
+        # active set: a coefficient on a bound whose descent direction points out of the box stays put
+        blocked = ((x <= lo) & (g > 0)) | ((x >= hi) & (g < 0))
+        free = ~blocked
         improved = False
         for _ in range(30):
+            step = np.zeros(n)
             try:
-                step = -np.linalg.solve(A + lam * np.diag(diag), g)
+                Af = A[np.ix_(free, free)] + lam * np.diag(diag[free])
+                step[free] = -np.linalg.solve(Af, g[free])
             except np.linalg.LinAlgError:
                 lam = max(lam * 10, 1e-6)
                 continue

@@ -15,11 +15,18 @@ def confidence_intervals(J: np.ndarray, r: np.ndarray, level_z: float = 1.96) ->
     n_pts, n = J.shape
     dof = max(n_pts - n, 1)
     s2 = float(r @ r) / dof
+    norms = np.linalg.norm(J, axis=0)
+    ok = norms > 0
+    out = np.full(n, np.inf)           # a coefficient the residual does not depend on is not determined
+    if not ok.any():
+        return out
+    A = J[:, ok] / norms[ok]           # unit columns: the pseudo-inverse then treats every coefficient alike
     try:
-        cov = np.linalg.pinv(J.T @ J) * s2
+        cov = np.linalg.pinv(A.T @ A, rcond=1e-12) * s2
     except np.linalg.LinAlgError:  # pragma: no cover
         return np.full(n, np.nan)
-    return level_z * np.sqrt(np.maximum(np.diag(cov), 0.0))
+    out[ok] = level_z * np.sqrt(np.maximum(np.diag(cov), 0.0)) / norms[ok]
+    return out
 
 
 def group_errors(inputs: dict, residual: np.ndarray, fz_step: float, camber_step: float = np.radians(0.5)):

@@ -25,18 +25,26 @@ class Stage:
     name: str
     channel: str
     output: str
-    points: str          # 'pure_x' (alpha ~ 0), 'pure_y' (kappa ~ 0), 'combined' (both), 'all'
+    points: str          # 'pure_x' (alpha ~ 0), 'pure_y' (kappa ~ 0), 'with_alpha', 'with_kappa', 'all'
     coefficients: tuple
 
     def select(self, inputs: dict) -> np.ndarray:
+        """The points the stage's equations are informed by.
+
+        Pure stages take the pure sweeps.  The combined Fx weighting (Gxa) is informed by every
+        point with a slip angle (any kappa, kappa = 0 included), the combined Fy weighting (Gyk,
+        SVyk) and Mz by every point with longitudinal slip (any alpha, alpha = 0 included).
+        """
         a = np.abs(inputs["alpha"])
         k = np.abs(inputs["kappa"])
         if self.points == "pure_x":
             return a < PURE_TOL
         if self.points == "pure_y":
             return k < PURE_KAPPA
-        if self.points == "combined":
-            return (a >= PURE_TOL) & (k >= PURE_KAPPA)
+        if self.points == "with_alpha":
+            return a >= PURE_TOL
+        if self.points == "with_kappa":
+            return k >= PURE_KAPPA
         return np.ones_like(a, bool)
 
 
@@ -51,13 +59,14 @@ MF_STAGES = {
     "fy0": Stage("fy0", "Fy", "Fy0", "pure_y",
                  ("PCY1",) + _keys("PDY", (1, 2, 3)) + _keys("PEY", (1, 2, 3, 4, 5)) + _keys("PKY", range(1, 8))
                  + _keys("PHY", (1, 2, 3)) + _keys("PVY", (1, 2, 3, 4)) + _keys("PPY", range(1, 6))),
-    "mz0": Stage("mz0", "Mz", "Mz0", "pure_y",
+    # mz0 fits the full Mz at kappa = 0 (= Mz0 + s Fx, Fx from the shifts), SSZ held until stage mz
+    "mz0": Stage("mz0", "Mz", "Mz", "pure_y",
                  _keys("QBZ", (1, 2, 3, 4, 5, 9, 10)) + ("QCZ1",) + _keys("QDZ", (1, 2, 3, 4, 6, 7, 8, 9, 10, 11))
                  + _keys("QEZ", (1, 2, 3, 4, 5)) + _keys("QHZ", (1, 2, 3, 4)) + _keys("PPZ", (1, 2))),
-    "fx": Stage("fx", "Fx", "Fx", "combined", _keys("RBX", (1, 2, 3)) + ("RCX1", "REX1", "REX2", "RHX1")),
-    "fy": Stage("fy", "Fy", "Fy", "combined",
+    "fx": Stage("fx", "Fx", "Fx", "with_alpha", _keys("RBX", (1, 2, 3)) + ("RCX1", "REX1", "REX2", "RHX1")),
+    "fy": Stage("fy", "Fy", "Fy", "with_kappa",
                 _keys("RBY", (1, 2, 3, 4)) + ("RCY1", "REY1", "REY2", "RHY1", "RHY2") + _keys("RVY", range(1, 7))),
-    "mz": Stage("mz", "Mz", "Mz", "combined", _keys("SSZ", (1, 2, 3, 4))),
+    "mz": Stage("mz", "Mz", "Mz", "with_kappa", _keys("SSZ", (1, 2, 3, 4))),
     "mx": Stage("mx", "Mx", "Mx", "all", _keys("QSX", range(1, 15)) + ("PPMX1",)),
     "my": Stage("my", "My", "My", "all", _keys("QSY", range(1, 9))),
 }

@@ -149,6 +149,27 @@ def test_numpy_function_matches_casadi_values_and_jacobians(seed):
     assert np.isfinite(y_np).mean() > 0.9
 
 
+def test_numpy_function_every_listed_operation_once():
+    u = ca.SX.sym("u", 2)
+    p = ca.SX.sym("p")
+    a, b = u[0], u[1]
+    e = (ca.sin(a) * ca.atan(p * b) + ca.if_else(a > b, ca.fmin(a, p), ca.fmax(b, p))
+         + ca.power(ca.fabs(a) + 0.1, p) + ca.sqrt(b * b + p * p) + ca.atan2(a, b - p) * ca.sign(b)
+         + ca.fabs(a * p))
+    f = ca.Function("every", [u, p], [e, ca.jacobian(e, p)])
+    ops = {f.instruction_id(k) for k in range(f.n_instructions())}
+    for op in ("OP_SIN", "OP_ATAN", "OP_FMIN", "OP_FMAX", "OP_POW", "OP_SQRT", "OP_ATAN2", "OP_SIGN", "OP_FABS",
+               "OP_IF_ELSE_ZERO"):
+        assert getattr(ca, op) in ops, op
+    rng = np.random.default_rng(42)
+    U = rng.uniform(-3, 3, (2, 500))
+    y, J = numpy_function(f)(U, np.array([0.7]))
+    y_ref, J_ref = (np.array(v).ravel() for v in f.map(500)(U, 0.7))
+    np.testing.assert_allclose(y[0], y_ref, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(J[0], J_ref, rtol=1e-12, atol=1e-12)
+    assert np.all(np.isfinite(y))
+
+
 def test_numpy_function_shared_inputs_broadcast_and_sparse_outputs():
     x = ca.SX.sym("x", 2)
     c = ca.SX.sym("c")
@@ -233,12 +254,6 @@ def test_lm_solution_on_the_bound_when_the_optimum_is_outside():
     assert out.success
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "ocp/fitting/least_squares.py levenberg_marquardt: bounds by projecting the full step (np.clip(x + step)) "
-    "stalls once a bound is active: the free coefficients' part of the step assumes the bounded one moves, "
-    "so LM 'converges' at a = 2.9145, c = -0.3601 with cost 1.581 instead of the constrained optimum "
-    "a = 2.7655, c = -0.5266, cost 0.3603 (4.4x); fix: active set - drop coefficients at a bound whose "
-    "gradient points outward from the damped system and solve for the others (or a reflective / TRF scheme)"))
 def test_lm_bounded_solution_is_optimal_in_the_free_coefficients():
     fun, best_x, best = _bounded_decay_problem()
     out = levenberg_marquardt(fun, [1.0, 0.5, 0.5], lower=[-np.inf, 0.0, -np.inf], upper=[np.inf, 1.2, np.inf])
@@ -293,11 +308,6 @@ def test_confidence_intervals_of_a_straight_line():
     np.testing.assert_allclose(ci, 1.96 * np.sqrt(np.diag(cov)), rtol=1e-10)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "ocp/fitting/result.py confidence_intervals: pinv(J.T @ J) squares the condition number and its "
-    "default rcond (1e-15 of the largest eigenvalue) silently drops poorly scaled or weakly determined "
-    "directions, giving CI 0 instead of a wide one (seen in fits: RVY6, PKX2, QEZ5 with CI ~1e-7 while "
-    "off by thousands of CIs); fix: scale the columns to unit norm first, or use the SVD of J"))
 def test_confidence_intervals_are_invariant_to_the_scale_of_a_coefficient():
     rng = np.random.default_rng(1)
     x = np.linspace(0, 1, 100)
@@ -396,7 +406,8 @@ def test_all_mode_mf61_recovers_coefficients_and_noise_level():
         assert len(s.fitted) >= 5 and s.success, (name_, s.status)
         for k in s.fitted:
             assert abs(s.values[k] - true[k]) <= 3 * s.ci[k], (name_, k, s.values[k], true[k], s.ci[k])
-    assert r.success in (True, False) and r.stage("mz0").n_points == len(stage_points("mz0", data))
+    assert r.stage("mz0").n_points == len(stage_points("mz0", data))
+    assert r.stage("mx").n_points == r.stage("my").n_points == len(data)
 
 
 def test_all_mode_stages_start_from_the_previous_results():
@@ -410,7 +421,8 @@ def test_all_mode_stages_start_from_the_previous_results():
         assert s.rmse_start == pytest.approx(rmse_start, rel=1e-8), s.name
         assert s.n_points == len(sub)
         values.update(s.values)
-    assert values == {**r.values, **{k: values[k] for k in values if k not in r.values}}
+    assert all(r.values[k] == values[k] for k in values)
+    assert all(r.values[k] == start[k] for k in start if not any(k in s.fitted for s in r.stages))
     # the final coefficients reproduce the last stage's RMSE
     s = r.stage("my")
     sub = stage_points("my", data)
@@ -441,13 +453,6 @@ def test_moment_stages_only_when_measured():
     assert any("my" in n and "no My" in n for n in r.notes)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "ocp/fitting/stages.py Stage.select: the combined stages use only points with both |alpha| >= 0.25 deg "
-    "and |kappa| >= 0.0025, so Fy measured in the longitudinal sweeps (alpha = 0, where the kappa-induced "
-    "side force SVyk is largest and its camber term RVY3 acts) is used by no stage; the fy stage lands in a "
-    "spurious minimum (RVY1, RVY2, RVY6 off by 4-8 CIs), the fitted model is ~14 sigma off in Fy there and "
-    "the mx stage, which uses the model's Fy, ends at ~3.7 sigma.  Fix: fy selects |kappa| >= PURE_KAPPA "
-    "(any alpha), fx selects |alpha| >= PURE_TOL (any kappa)"))
 def test_fitted_model_matches_fy_measured_in_longitudinal_sweeps():
     data, sigma, _, r = _fit_all("mf61_example.tir", "mf61", 0)
     pure_x = MF_STAGES["fx0"].select(data.inputs) & (np.abs(data.inputs["kappa"]) > 0.0025)
@@ -457,12 +462,6 @@ def test_fitted_model_matches_fy_measured_in_longitudinal_sweeps():
     assert r.stage("mx").rmse < 1.15 * sigma["Mx"]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "ocp/fitting/stages.py MF_STAGES['mz0'] fits the pure-slip output Mz0 to the measured Mz of the lateral "
-    "sweeps, but at kappa = 0 the full model's Mz = Mz0 + s Fx with Fx(kappa=0) != 0 (SHx, SVx: ~64 N for "
-    "mf61, ~195 N for mf52), so even exact data at the true coefficients leave Mz0 0.7-1.2 N m off and the fit "
-    "moves QBZ/QDZ/QEZ away from the truth (mf52: final Mz 1.5-2 sigma at the noise level).  Fix: fit the "
-    "full output 'Mz' in the mz0 stage (combined model, SSZ at their start values)"))
 @pytest.mark.parametrize("name, version", [("mf61_example.tir", "mf61"), ("mf52_example.tir", "mf52")])
 def test_exact_data_at_the_true_coefficients_is_a_fixed_point(name, version):
     data, _ = sweeps(name, noise=0.0)
@@ -470,6 +469,26 @@ def test_exact_data_at_the_true_coefficients_is_a_fixed_point(name, version):
     assert [s.name for s in r.stages] == ALL_ORDER
     for s in r.stages:
         assert s.rmse_start < 1e-9 * (1.0 + np.ptp(data.outputs[s.channel])), (s.name, s.rmse_start)
+
+
+def test_huber_loss_in_a_fit_resists_outliers():
+    d = _fy0_data()
+    fy = d.outputs["Fy"].copy()
+    bad = np.arange(0, len(fy), 37)
+    fy[bad] += 4000.0
+    data = TyreData(dict(d.inputs), {"Fy": fy})
+    true = _true_values("mf61_example.tir", "mf61")
+    start = perturbed_start("mf61_example.tir")
+    lin = fit_tyre(data, "mf61", "fy0", start=start)
+    hub = fit_tyre(data, "mf61", "fy0", start=start, loss="huber")
+    clean = np.ones(len(fy), bool)
+    clean[bad] = False
+    rms = {}
+    for label, r in (("linear", lin), ("huber", hub)):
+        y = model_output(r.values, "mf61", "Fy0", data)
+        rms[label] = float(np.sqrt(np.mean((y - d.outputs["Fy"])[clean] ** 2)))
+    assert rms["huber"] < 0.5 * rms["linear"], rms
+    assert hub.values["PDY1"] == pytest.approx(true["PDY1"], rel=0.01)
 
 
 def test_lm_and_ipopt_agree():
@@ -536,11 +555,6 @@ def test_bounds_are_respected():
     assert r.stage("fy0").rmse > free.rmse
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "ocp/fitting/least_squares.py levenberg_marquardt (projected steps, see "
-    "test_lm_bounded_solution_is_optimal_in_the_free_coefficients): with PKY1 on its upper bound the fy0 "
-    "stage stops at 'maximum iterations reached' with RMSE 134 N, while holding PKY1 at the same value "
-    "gives 54 N - the other coefficients are left far from their optimum"))
 def test_a_bounded_fit_is_as_good_as_holding_the_coefficient_on_its_bound():
     true = _true_values("mf61_example.tir", "mf61")
     start = perturbed_start("mf61_example.tir")
@@ -556,7 +570,8 @@ def test_default_shape_factor_bounds():
     start["PCY1"] = 5.0      # outside the default [0.05, 3]: projected
     r = fit_tyre(_fy0_data(), "mf61", "fy0", start=start)
     assert 0.05 <= r.values["PCY1"] <= 3.0
-    assert r.stage("fy0").start["PCY1"] == 5.0 or r.values["PCY1"] <= 3.0
+    s = r.stage("fy0")
+    assert "PCY1" in s.fitted and s.rmse < 0.1 * s.rmse_start
 
 
 def test_summary_and_table():
@@ -632,18 +647,20 @@ def test_no_points():
     assert "no data points" in _one_line(e)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "ocp/fitting/fit.py fit_tyre: when no requested stage has a usable channel (no channel at all, or the "
-    "channel all NaN) every stage is skipped with a note and a FitResult with no stages and success=True is "
-    "returned (camber.fit then writes the unchanged start as the 'fitted' .tir); fix: after the stage loop, "
-    "raise CamberError('<source>: nothing to fit: ' + '; '.join(notes)) when no stage ran"))
-@pytest.mark.parametrize("outputs", ["none", "all-nan"])
-def test_nothing_to_fit_raises(outputs):
+@pytest.mark.parametrize("outputs, reason", [("none", "no Fy measured"), ("all-nan", "only 0 pure lateral points")])
+def test_nothing_to_fit_raises(tmp_path, outputs, reason):
+    from camber.fitting import fit
+
     d = _fy0_data()
     data = TyreData(dict(d.inputs), {} if outputs == "none" else {"Fy": np.full(len(d), np.nan)}, source="rig.csv")
     with pytest.raises(CamberError) as e:
         fit_tyre(data, "mf61", "fy0", start=perturbed_start("mf61_example.tir"))
-    assert "rig.csv" in _one_line(e)
+    msg = _one_line(e)
+    assert "rig.csv" in msg and "nothing to fit" in msg and reason in msg
+    out = tmp_path / "f.tir"
+    with pytest.raises(CamberError, match="nothing to fit"):
+        fit(data, "mf61", "fy0", start="mf61_example.tir", out=out)
+    assert not out.exists()
 
 
 def test_nan_rows_are_left_out_of_a_stage():
