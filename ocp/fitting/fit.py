@@ -197,7 +197,8 @@ def fit_tyre(data: TyreData, model: str | TyreModel = "mf61", mode: str | tuple 
 
         def build_model():
             if "model" not in built:
-                built["model"] = magic_formula(values_start, model, combined=not pure_only, name=model, where="fit")
+                built["model"] = magic_formula(values_start, model, combined=not pure_only, name=model, where="fit",
+                                               forces_only=pure_only)
             return built["model"]
 
         values_start = dict(values)
@@ -253,15 +254,14 @@ def fit_tyre(data: TyreData, model: str | TyreModel = "mf61", mode: str | tuple 
         fitted = determined_coefficients(J0 * w[:, None], candidates)
         held = [k for k in candidates if k not in fitted]
         idx = np.array([candidates.index(k) for k in fitted], int)
-        every = len(idx) == len(candidates)
+        start_jacobian = J0[:, idx]
+        if len(fitted) < len(candidates):   # a residual of the fitted ones only: no column copies per step
+            key = None if model_key is None else fit_cache_key(
+                model_key, stage.output, sorted((k, v) for k, v in values.items() if k not in fitted))
+            res = ModelResidual(res.model, stage.output, fitted, values, cache_key=key)
 
         def evaluate(th, jacobian=True):
-            full = theta0.copy()
-            full[idx] = th
-            out = res.evaluate(U, full, jacobian)
-            if not jacobian:
-                return out
-            return out if every else (out[0], out[1][:, idx])
+            return res.evaluate(U, th, jacobian)
 
         x0 = theta0[idx]
         lo = np.array([bounds.get(k, (-np.inf, np.inf))[0] for k in fitted])
@@ -270,7 +270,7 @@ def fit_tyre(data: TyreData, model: str | TyreModel = "mf61", mode: str | tuple 
         if solver == "lm":
             out = levenberg_marquardt(lambda th: (lambda yj: (yj[0] - y, yj[1]))(evaluate(th)),
                                       x0, lo, hi, weights=w, loss=loss, max_iter=max_iter,
-                                      initial=(y0 - y, J0[:, idx]))
+                                      initial=(y0 - y, start_jacobian))
             x, its, evals, status, ok = out.x, out.iterations, out.evaluations, out.status, out.success
         else:
             x, its, status, ok = _ipopt(ModelResidual(res.model, stage.output, fitted, values),

@@ -15,7 +15,6 @@ import hashlib
 import json
 import os
 import tempfile
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -76,8 +75,7 @@ def _load(source: str):
     fn.source = source
     return fn
 
-CHUNK = 4096   # points per NumPy evaluation
-_POOL = ThreadPoolExecutor(max_workers=2)
+CHUNK = 2048   # points per NumPy evaluation (measured: 2048-4096 best; threads did not help)
 
 
 @dataclass
@@ -145,26 +143,15 @@ class ModelResidual:
         self._value = numpy_function(ca.Function(f"value_{self.output}", [u, th], [y]))
 
     def evaluate(self, U: np.ndarray, theta: np.ndarray, jacobian: bool = True):
-        """y (N,) and J (N, n_theta) at the 7 x N input matrix U.
-
-        Chunks of :data:`CHUNK` points are shared between two threads (NumPy releases the GIL in
-        its array operations, so the two cores both work).
-        """
+        """y (N,) and J (N, n_theta) at the 7 x N input matrix U, in chunks of :data:`CHUNK` points
+        (the temporaries of one chunk stay in cache)."""
         n = U.shape[1]
         y = np.empty(n)
         J = np.empty((n, len(self.fitted))) if jacobian else None
         fn = self._numpy if jacobian else self._value
-
-        def work(s):
+        for s in range(0, n, CHUNK):
             out = fn(U[:, s:s + CHUNK], theta)
             y[s:s + CHUNK] = out[0][0]
             if jacobian:
                 J[s:s + CHUNK] = out[1].T
-
-        starts = range(0, n, CHUNK)
-        if n > 4 * CHUNK:
-            list(_POOL.map(work, starts))
-        else:
-            for s in starts:
-                work(s)
         return (y, J) if jacobian else y

@@ -39,7 +39,7 @@ _LIMITS = {FZ: ("FZMIN", "FZMAX"), KAPPA: ("KPUMIN", "KPUMAX"), ALPHA: ("ALPMIN"
 
 def magic_formula(values: Mapping[str, float], version: str, *, tyreside: str = "unknown",
                   combined: bool = True, limits: bool = False, mount: str | None = None,
-                  name: str = "", where: str = "<tyre>") -> TyreModel:
+                  name: str = "", where: str = "<tyre>", forces_only: bool = False) -> TyreModel:
     """Build a Magic Formula model from .tir coefficient values.
 
     Parameters
@@ -52,6 +52,9 @@ def magic_formula(values: Mapping[str, float], version: str, *, tyreside: str = 
     combined, limits, mount : see the module docstring.
     name, where : str
         Model name and the file named in error messages.
+    forces_only : bool
+        Build only the pure-slip forces Fx0, Fy0 (and their stiffnesses): a much smaller model for
+        the first fit stages.
 
     Returns
     -------
@@ -87,6 +90,14 @@ def magic_formula(values: Mapping[str, float], version: str, *, tyreside: str = 
     b = eq.basic(c, version, Fz, kappa, alpha, gamma, vx, p)
     x = eq.fx0(c, version, b, Fz, kappa)
     y = eq.fy0(c, version, b, Fz, alpha)
+    if forces_only:   # the pure-slip forces alone (what the Fx0 and Fy0 fit stages need)
+        out = {"Fx0": contact * x["Fx0"], "Fy0": contact * y["Fy0"], "Kxk": x["Kxk"], "Kya": y["Kya"],
+               "mux": x["mux"], "muy": y["muy"]}
+        params = ParameterSet(name or version, [Parameter(k, v, None, source=where) for k, v in c.used.items()],
+                              source=where)
+        return TyreModel(name or version, (FZ, KAPPA, ALPHA, GAMMA, VX, P), params, out,
+                         description=f"Magic Formula {version[2]}.{version[3]} pure-slip forces", source=where,
+                         options=dict(version=version, combined=False, limits=limits, tyreside=tyreside))
     b0 = eq.basic(c, version, Fz, kappa, alpha, 0, vx, p)       # zero-camber copy for Mz (NOTE 4)
     y0 = eq.fy0(c, version, b0, Fz, alpha)
     z = eq.mz0(c, version, b, y, y0["Fy0"], Fz, alpha, gamma, vx)
