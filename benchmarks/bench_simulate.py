@@ -264,7 +264,7 @@ def main(argv=None):
     finally:
         if _OWN_CACHE:
             shutil.rmtree(_OWN_CACHE, ignore_errors=True)
-    print(f"bench_simulate: camber vs scipy solve_ivp on lambdified NumPy M, f "
+    print("bench_simulate: camber vs scipy solve_ivp on lambdified NumPy M, f "
           f""
           f"(derivation and compile reported separately; headline times exclude warm-ups, "
           f"camber median of 3)")

@@ -173,8 +173,8 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
         fh.write(qc.latex())
     counts = qc.operation_counts()
     lines += ["## 1. Quarter car: derivation", "",
-              f"Mihon et al. (2018), seed 001: m_s = 320 kg, m_u = 42 kg, k_t = 225 kN/m, c_s = 2750 N s/m; "
-              f"k_s = 25 kN/m chosen (the seed gives none).", "",
+              "Mihon et al. (2018), seed 001: m_s = 320 kg, m_u = 42 kg, k_t = 225 kN/m, c_s = 2750 N s/m; "
+              "k_s = 25 kN/m chosen (the seed gives none).", "",
               "```", str(qc), "```", "",
               f"Derived in {t_derive:.3f} s. Lagrange (energies, Rayleigh dissipation, virtual work) and "
               f"Newton-Euler give linearisations that differ by at most {agree:.2e} at a random state. "

@@ -24,7 +24,7 @@ from camber.codegen.files import atomic_write
 from camber.symbolic.errors import CamberError
 from camber.symbolic.units import conversion_factor, known_units
 
-__all__ = ["Table", "read_table", "write_table", "split_unit"]
+__all__ = ["Table", "read_table", "read_rows", "write_table", "split_unit"]
 
 _ALIASES = {"kmh": "km/h", "kph": "km/h", "ms": "m/s", "mps": "m/s", "Nm": "N*m"}
 
@@ -79,6 +79,21 @@ class Table:
         return f"{self.path}: left out {len(self.dropped)} row(s) with missing or non-numeric values (lines {first}{', ...' if len(self.dropped) > 5 else ''})"
 
 
+def read_rows(path: str | Path) -> tuple[int, list[str], list[tuple[int, list[str]]]]:
+    """Header line number, headers and data rows ``(line number, cells)`` of a CSV file, ``#``
+    comment lines skipped (what :func:`read_table` parses)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CamberError(f"{path}: cannot read: {exc}") from None
+    numbered = [(i, line) for i, line in enumerate(text.splitlines(), start=1) if not line.lstrip().startswith("#")]
+    rows = list(csv.reader([line for _, line in numbered]))
+    if not rows or not any(h.strip() for h in rows[0]):
+        raise CamberError(f"{path}: no header row")
+    return numbered[0][0], rows[0], [(n, r) for (n, _), r in zip(numbered[1:], rows[1:])]
+
+
 def read_table(path: str | Path, required: Sequence[str] = (), optional: Sequence[str] = ()) -> Table:
     """Read a CSV file into SI columns.
 
@@ -97,17 +112,9 @@ def read_table(path: str | Path, required: Sequence[str] = (), optional: Sequenc
         a column given twice (e.g. ``alpha`` and ``alpha_deg``), or an unknown unit suffix.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CamberError(f"{path}: cannot read: {exc}") from None
-    numbered = [(i, line) for i, line in enumerate(text.splitlines(), start=1) if not line.lstrip().startswith("#")]
-    rows = list(csv.reader([line for _, line in numbered]))
-    numbers = [i for i, _ in numbered]
-    if not rows or not any(h.strip() for h in rows[0]):
-        raise CamberError(f"{path}: no header row")
-    head = numbers[0]
-    headers = rows[0]
+    head, headers, body = read_rows(path)
+    numbers = [head] + [n for n, _ in body]
+    rows = [headers] + [r for _, r in body]
     names, factors, units = [], [], {}
     for h in headers:
         name, unit = split_unit(h)

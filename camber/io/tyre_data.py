@@ -30,7 +30,7 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from camber.codegen.files import atomic_write
-from camber.io.table import read_table, split_unit
+from camber.io.table import read_rows, read_table, split_unit
 from camber.ocp.fitting.data import CHANNELS, INPUTS, TyreData
 from camber.symbolic.errors import CamberError, one_of
 from camber.symbolic.units import conversion_factor, dimension, known_units
@@ -100,15 +100,8 @@ def accepted_suffixes(name: str) -> list[str]:
 def _scan(path: Path) -> tuple[int, list[str], list[tuple[int, list[str]]]]:
     """Header line number, headers and raw data rows (line number, cells) of a CSV file, the way
     :func:`camber.io.table.read_table` sees them (``#`` lines skipped)."""
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CamberError(f"{path}: cannot read: {exc}") from None
-    numbered = [(i, line) for i, line in enumerate(text.splitlines(), start=1) if not line.lstrip().startswith("#")]
-    rows = list(csv.reader([line for _, line in numbered]))
-    if not rows or not any(h.strip() for h in rows[0]):
-        raise CamberError(f"{path}: no header row")
-    return numbered[0][0], [h.strip() for h in rows[0]], [(n, r) for (n, _), r in zip(numbered[1:], rows[1:])]
+    head, headers, rows = read_rows(path)
+    return head, [h.strip() for h in headers], rows
 
 
 def _check_headers(path: Path, head: int, headers: list[str]) -> dict[str, str]:

@@ -9,7 +9,7 @@ and the kinematic equations ``q' = N(q) u``: by default the speeds are the coord
 
 from __future__ import annotations
 
-from typing import Iterable, Sequence
+from typing import Sequence
 
 import sympy as sp
 

@@ -29,7 +29,6 @@ Reconstruction choices
 
 from __future__ import annotations
 
-from typing import Callable
 
 import sympy as sp
 
