@@ -265,9 +265,8 @@ def main(argv=None):
         if _OWN_CACHE:
             shutil.rmtree(_OWN_CACHE, ignore_errors=True)
     print("bench_simulate: camber vs scipy solve_ivp on lambdified NumPy M, f "
-          f""
-          f"(derivation and compile reported separately; headline times exclude warm-ups, "
-          f"camber median of 3)")
+          "(derivation and compile reported separately; headline times exclude warm-ups, "
+          "camber median of 3)")
     for name in MODELS:
         print_table(rows[name], horizon, args.step, args.rtol, profile)
     total = time.perf_counter() - start

@@ -1,7 +1,6 @@
 """Every tutorial notebook runs top to bottom (code cells executed in order in one namespace)."""
 
 import json
-import os
 from pathlib import Path
 
 import matplotlib
