@@ -395,8 +395,9 @@ def main(argv=None) -> None:
         return {k: round(v / LBF, 3) for k, v in d.items() if isinstance(v, float) and not k.endswith("_s")}
 
     record = {**rmses({**lat, **lon}), **{f"{k}_6deg": v for k, v in rmses(lat6).items()}}
-    summary = {"benchmark": "maalej_comparison", "camber_s": round(lat["sine_fit_s"], 4), "baseline_s": 9.73,
-               "ratio": round(9.73 / lat["sine_fit_s"], 1),
+    # No speed ratio: a 1988 CPU time on other hardware and data is no baseline for this run.
+    summary = {"benchmark": "maalej_comparison", "camber_s": round(lat["sine_fit_s"], 4), "baseline_s": None,
+               "ratio": None, "maalej_1988_sine_fit_cpu": 9.73,
                "baseline": "Maalej 1988 reported CPU time of the sine fit, 9.73 (unit not stated; 1988 "
                            "hardware, SAS NLIN, his three-load data): not a like-for-like baseline",
                "rmse_lbf": record}
