@@ -8,6 +8,7 @@
     camber tire eval FILE.tir --input GRID.csv --output OUT.csv [--pure] [--limits] [--mount SIDE] [--force]
     camber tire plot FILE.tir --out DIR [--pure] [--limits] [--mount SIDE] [--force]
     camber fit DATA.csv --model MODEL [--mode MODE] [--start START.tir] --out FITTED.tir [--report DIR] [--force]
+    camber export MODEL --out DIR [--tire FILE.tir] [--bake-parameters] [--force]
     camber demo [--out DIR] [--force]
 
 Bad input ends with one line on stderr naming the file, key or value, and exit status 2.
@@ -183,6 +184,37 @@ def cmd_fit(args) -> int:
     return 0
 
 
+def cmd_export(args) -> int:
+    import numpy as np
+
+    from camber.codegen.export import export_c
+    from camber.maneuvers import MANEUVERS, maneuver_inputs
+    from camber.models import compiled, model_names
+    from camber.symbolic.errors import one_of
+
+    if args.model not in model_names():
+        raise one_of("model", args.model, model_names())
+    if args.maneuver not in MANEUVERS:
+        raise one_of("manoeuvre", args.maneuver, MANEUVERS)
+    _progress(f"model {args.model}: deriving and compiling (cached after the first run)")
+    cm, _ = compiled(args.model, args.params)
+    tyre = None
+    if args.tire:
+        from camber.tyres import tyre as load_tyre
+
+        tyre = load_tyre(args.tire)
+    inputs, duration = maneuver_inputs(cm, args.maneuver, args.speed, args.duration)
+    t = np.linspace(0.0, duration, int(round(duration / args.dt)) + 1)
+    U = np.vstack([np.asarray(inputs[n](t), float) if n in inputs else np.zeros(t.size) for n in cm.input_names])
+    _progress(f"generating C for {args.model}" + (f" with tyre {args.tire}" if args.tire else ""))
+    files = export_c(cm, args.out, steps=args.steps, bake_parameters=args.bake_parameters, tyre=tyre,
+                     inputs=U, t=t, force=args.force)
+    for f in files:
+        print(f"wrote {f}")
+    print(f"build: make -C {args.out}; run: (cd {args.out} && ./{cm.name}_sim maneuver_inputs.csv)")
+    return 0
+
+
 def cmd_demo(args) -> int:
     from camber.demo import run_demo
 
@@ -240,6 +272,20 @@ def build_parser() -> argparse.ArgumentParser:
         t.add_argument("--force", action="store_true", help="overwrite existing output")
         t.set_defaults(func=cmd_tire_eval if name == "eval" else cmd_tire_plot)
     tire.set_defaults(func=lambda a: (tire.print_help(), 0)[1])
+
+    s = sub.add_parser("export", help="write self-contained C code (model, integrators, example, Makefile)")
+    s.add_argument("model")
+    s.add_argument("--out", required=True, help="output directory")
+    s.add_argument("--tire", help="also export this .tir file's tyre function")
+    s.add_argument("--bake-parameters", action="store_true", help="fold the parameter values in as constants")
+    s.add_argument("--params", help="parameter set (TOML) replacing the bundled one")
+    s.add_argument("--maneuver", default="bump", help="inputs sampled for the example main.c (default bump)")
+    s.add_argument("--speed", type=float, default=10.0, help="speed of the example manoeuvre [m/s]")
+    s.add_argument("--duration", type=float, help="duration of the example manoeuvre [s]")
+    s.add_argument("--dt", type=float, default=1e-3, help="sample step of the example inputs [s]")
+    s.add_argument("--steps", type=int, default=1000, help="steps of the exported N-step simulation")
+    s.add_argument("--force", action="store_true", help="overwrite existing output")
+    s.set_defaults(func=cmd_export)
 
     from camber.fitting import MODELS as FIT_MODELS
     from camber.ocp.fitting import MODES

@@ -22,7 +22,7 @@ from camber.models import compiled, model
 __all__ = ["run_demo"]
 
 FILES = ["report.md", "quarter_car_equations.tex", "quarter_car_bump.png", "quarter_car_random_road.png",
-         "quarter_car_bump.csv", "half_car_bump.png", "tyres", "fit"]
+         "quarter_car_bump.csv", "half_car_bump.png", "tyres", "fit", "export"]
 DEMO_TIR = "mf61_example.tir"
 DEMO_CLASSIC = "pacejka87_fy"
 
@@ -146,6 +146,43 @@ def _classic_fit_lines(out: Path, force: bool) -> list[str]:
                    "`docs/fitting.md`.", ""]
 
 
+def _export_section(out: Path, force: bool, cm) -> list[str]:
+    """Export the quarter car as C, build it with make, run the example, compare with camber."""
+    import shutil
+    import subprocess
+
+    from camber.codegen.export import export_c
+
+    lines = ["## 7. C export", ""]
+    if shutil.which("make") is None or shutil.which("cc") is None and shutil.which("gcc") is None:
+        return lines + ["(skipped: no make or C compiler on this machine)", ""]
+    inputs, T = maneuver_inputs(cm, "bump", 10.0)
+    t = np.linspace(0.0, T, int(T / 1e-3) + 1)
+    U = np.vstack([np.asarray(inputs[n](t), float) if n in inputs else np.zeros(t.size) for n in cm.input_names])
+    folder = out / "export" / "quarter_car"
+    t0 = time.perf_counter()
+    files = export_c(cm, folder, inputs=U, t=t, force=True)
+    t_gen = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    build = subprocess.run(["make", "-s", "-C", str(folder)], capture_output=True, text=True)
+    t_build = time.perf_counter() - t0
+    if build.returncode != 0:
+        return lines + [f"(build failed: {build.stderr.strip()[-300:]})", ""]
+    t0 = time.perf_counter()
+    run = subprocess.run(["./quarter_car_sim", "maneuver_inputs.csv"], cwd=folder, capture_output=True, text=True)
+    t_run = time.perf_counter() - t0
+    X = np.loadtxt(run.stdout.splitlines()[1:], delimiter=",")
+    ref = simulate(cm, t, dict(zip(cm.input_names, U)))
+    err = max(float(np.max(np.abs(X[:, 1 + i] - ref[s]))) for i, s in enumerate(cm.state_names))
+    size = sum(f.stat().st_size for f in files) / 1024
+    return lines + [f"`camber export quarter_car` wrote {len(files)} files ({size:.0f} KiB: CasADi-generated C, a "
+                    "documented header with index constants and default parameters, `main.c`, `Makefile`, "
+                    f"`CMakeLists.txt`) in {t_gen:.2f} s; `make` built them in {t_build:.2f} s with no CasADi; the "
+                    f"native example simulated the bump ({t.size - 1} RK4 steps) in {t_run * 1e3:.0f} ms including "
+                    f"process start and CSV output. Largest difference from `camber.simulate` on every state: "
+                    f"{err:.1e}.", ""]
+
+
 def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = print) -> Path:
     """Run the demo into directory ``out``; return the path of the report."""
     out = Path(out)
@@ -159,7 +196,7 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
     lines = ["# camber demo", ""]
 
     # 1. derive -------------------------------------------------------------------------------
-    progress("1/6 deriving the quarter car (Lagrange and Newton-Euler)")
+    progress("1/7 deriving the quarter car (Lagrange and Newton-Euler)")
     t0 = time.perf_counter()
     qc = model("quarter_car")
     t_derive = time.perf_counter() - t0
@@ -181,7 +218,7 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
               f"Operations: {counts}. LaTeX: `quarter_car_equations.tex`.", ""]
 
     # 2. compile and linearise -------------------------------------------------------------------
-    progress("2/6 compiling (CasADi) and linearising about static equilibrium")
+    progress("2/7 compiling (CasADi) and linearising about static equilibrium")
     t0 = time.perf_counter()
     cm, hit = compiled("quarter_car")
     t_compile = time.perf_counter() - t0
@@ -207,7 +244,7 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
               f"{modes[1][2]:.3f} | undamped (c_s = 0) {f_undamped[1]:.3f} Hz; digest §1.8: 11.75 Hz, 0.45 |", ""]
 
     # 3. simulate ------------------------------------------------------------------------------
-    progress("3/6 simulating a bump at 10 m/s and an ISO 8608 class C road at 20 m/s")
+    progress("3/7 simulating a bump at 10 m/s and an ISO 8608 class C road at 20 m/s")
     inputs, T = maneuver_inputs(cm, "bump", 10.0)
     t = np.linspace(0, T, int(T / 1e-3) + 1)
     t0 = time.perf_counter()
@@ -237,7 +274,7 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
               "![random road](quarter_car_random_road.png)", ""]
 
     # 4. half car ------------------------------------------------------------------------------
-    progress("4/6 half car over the same bump")
+    progress("4/7 half car over the same bump")
     hc, _ = compiled("half_car")
     inputs, T = maneuver_inputs(hc, "bump", 10.0)
     t = np.linspace(0, T, int(T / 1e-3) + 1)
@@ -253,12 +290,16 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
               "![half car](half_car_bump.png)", ""]
 
     # 5. tyres ---------------------------------------------------------------------------------
-    progress(f"5/6 tyres: {DEMO_TIR} (Magic Formula) and Maalej's {DEMO_CLASSIC} (Table 3.3)")
+    progress(f"5/7 tyres: {DEMO_TIR} (Magic Formula) and Maalej's {DEMO_CLASSIC} (Table 3.3)")
     lines += _tyre_section(out, force)
 
     # 6. fitting --------------------------------------------------------------------------------
-    progress("6/6 fitting: MF 6.1 to synthetic rig data; Pacejka 1987 and the polynomial to Maalej's data")
+    progress("6/7 fitting: MF 6.1 to synthetic rig data; Pacejka 1987 and the polynomial to Maalej's data")
     lines += _fit_section(out, force, progress)
+
+    # 7. C export -------------------------------------------------------------------------------
+    progress("7/7 C export: the quarter car built with make and run natively")
+    lines += _export_section(out, force, cm)
     lines += [f"Total demo time {time.perf_counter() - t_start:.1f} s.", ""]
     report = out / "report.md"
     with atomic_write(report, force=force) as fh:

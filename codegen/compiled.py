@@ -68,6 +68,7 @@ class CompiledModel:
     info: dict = field(default_factory=dict)
     parameter_units: list = field(default_factory=list)
     memo: dict = field(default_factory=dict, repr=False, compare=False)  # lifted Functions, per run shape
+    vm: "CompiledModel | None" = field(default=None, repr=False, compare=False)  # set for native models
 
     # --- conveniences ----------------------------------------------------------------------------
     @property

@@ -27,11 +27,18 @@ __all__ = ["METHODS", "step_function", "trajectory_function"]
 METHODS = ("rk4", "semi-implicit", "euler", "cvodes")
 
 
+def _kind(cm: CompiledModel):
+    """SX for in-process models; MX when the functions are native (``casadi.external``), which an
+    SX graph cannot call."""
+    return ca.SX if cm.rhs.is_a("SXFunction") else ca.MX
+
+
 def _symbols(cm: CompiledModel):
-    x = ca.SX.sym("x", cm.n_states)
-    u0, um, u1 = (ca.SX.sym(n, cm.n_inputs) for n in ("u0", "um", "u1"))
-    p = ca.SX.sym("p", cm.n_params)
-    h = ca.SX.sym("h")
+    S = _kind(cm)
+    x = S.sym("x", cm.n_states)
+    u0, um, u1 = (S.sym(n, cm.n_inputs) for n in ("u0", "um", "u1"))
+    p = S.sym("p", cm.n_params)
+    h = S.sym("h")
     return x, u0, um, u1, p, h
 
 
@@ -55,7 +62,7 @@ def step_function(cm: CompiledModel, method: str = "rk4") -> ca.Function:
         xn = x + h * f(x, u0, p)
     elif method == "semi-implicit":
         A = cm.jac_x(x, u1, p)
-        xn = x + ca.solve(ca.SX.eye(cm.n_states) - h * A, h * f(x, u1, p))
+        xn = x + ca.solve(_kind(cm).eye(cm.n_states) - h * A, h * f(x, u1, p))
     else:
         raise one_of("fixed-step method", method, ("rk4", "euler", "semi-implicit"))
     return ca.Function(method.replace("-", "_"), [x, u0, um, u1, p, h], [xn],
@@ -68,7 +75,7 @@ def interval_function(cm: CompiledModel, rtol: float = 1e-10, atol: float = 1e-1
     Time is scaled to tau in [0, 1] so h is an input: dx/dtau = h f(x, u0 + tau (u1 - u0), p).
     """
     x, u0, _, u1, p, h = _symbols(cm)
-    tau = ca.SX.sym("tau")
+    tau = _kind(cm).sym("tau")
     ode = h * cm.rhs(x, u0 + tau * (u1 - u0), p)
     params = ca.vertcat(u0, u1, p, h)
     F = ca.integrator("cvodes_interval", "cvodes", {"x": x, "p": params, "t": tau, "ode": ode}, 0.0, 1.0,
@@ -85,6 +92,14 @@ def trajectory_function(cm: CompiledModel, method: str, n_steps: int, **options)
     """
     if method not in METHODS:
         raise one_of("integration method", method, METHODS)
+    if cm.vm is not None:   # a native model: lift the VM graph, then compile the whole trajectory to C
+        traj = trajectory_function(cm.vm, method, n_steps, **options)
+        if method == "cvodes":
+            return traj
+        from .export import compile_function
+
+        return compile_function(ca.Function(f"{cm.name}_{method.replace('-', '_')}_trajectory_{n_steps}",
+                                            traj.mx_in(), traj.call(traj.mx_in()), traj.name_in(), traj.name_out()))
     x, u0, um, u1, p, h = _symbols(cm)
     if method == "cvodes":
         one = interval_function(cm, **options)
