@@ -33,3 +33,12 @@ def test_demo_writes_report_with_figures(tmp_path, capsys):
     assert main(["demo", "--out", str(out)]) == 2
     assert "exists" in capsys.readouterr().err
     assert main(["demo", "--out", str(out), "--force"]) == 0
+
+
+def test_demo_export_section_runs_the_native_build(tmp_path):
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out)]) == 0
+    report = (out / "report.md").read_text()
+    m = re.search(r"Largest difference from `camber.simulate` on every state: ([\d.e+-]+)\.", report)
+    assert m and float(m.group(1)) < 1e-9
+    assert (out / "export" / "quarter_car" / "quarter_car_sim").exists()
