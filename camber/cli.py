@@ -192,8 +192,17 @@ def cmd_export(args) -> int:
     from camber.models import compiled, model_names
     from camber.symbolic.errors import one_of
 
+    if args.model.lower().endswith(".tir"):          # a tyre file alone: its force and moment function
+        from camber.codegen.export import export_tyre_c
+        from camber.tyres import tyre as load_tyre
+
+        files = export_tyre_c(load_tyre(args.model), args.out, bake_parameters=args.bake_parameters, force=args.force)
+        for f in files:
+            print(f"wrote {f}")
+        print(f"build: make -C {args.out}; run: (cd {args.out} && ./tyre_eval > tyre.csv)")
+        return 0
     if args.model not in model_names():
-        raise one_of("model", args.model, model_names())
+        raise one_of("model", args.model, model_names() + ["<file>.tir"])
     if args.maneuver not in MANEUVERS:
         raise one_of("manoeuvre", args.maneuver, MANEUVERS)
     _progress(f"model {args.model}: deriving and compiling (cached after the first run)")
@@ -274,7 +283,7 @@ def build_parser() -> argparse.ArgumentParser:
     tire.set_defaults(func=lambda a: (tire.print_help(), 0)[1])
 
     s = sub.add_parser("export", help="write self-contained C code (model, integrators, example, Makefile)")
-    s.add_argument("model")
+    s.add_argument("model", help="a model name, or a .tir file to export the tyre function alone")
     s.add_argument("--out", required=True, help="output directory")
     s.add_argument("--tire", help="also export this .tir file's tyre function")
     s.add_argument("--bake-parameters", action="store_true", help="fold the parameter values in as constants")

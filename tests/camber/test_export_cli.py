@@ -36,3 +36,22 @@ def test_export_cli_bad_names(tmp_path, capsys):
     assert "unknown model 'bicycle'" in capsys.readouterr().err
     assert main(["export", "quarter_car", "--out", str(tmp_path / "y"), "--tire", "nope.tir"]) == 2
     assert "nope.tir" in capsys.readouterr().err
+
+
+def test_export_tyre_alone_matches_python(tmp_path, capsys):
+    import camber
+
+    for bake in (False, True):
+        out = tmp_path / f"tyre_{bake}"
+        argv = ["export", "mf61_example.tir", "--out", str(out)] + (["--bake-parameters"] if bake else [])
+        assert main(argv) == 0
+        subprocess.run(["make", "-s", "-C", str(out)], check=True, capture_output=True)
+        run = subprocess.run(["./tyre_eval", "5000"], cwd=out, capture_output=True, text=True, check=True)
+        header = run.stdout.splitlines()[0].split(",")
+        data = np.loadtxt(run.stdout.splitlines()[1:], delimiter=",")
+        t = camber.tyre("mf61_example.tir")
+        ref = t.forces(data[:, 0], data[:, 1], data[:, 2], data[:, 3], data[:, 4], data[:, 5], outputs=t.output_names)
+        for name in ("Fx", "Fy", "Mx", "My", "Mz", "Kya"):
+            col = header.index(name)
+            assert np.allclose(data[:, col], ref[name], rtol=1e-12, atol=1e-9), name
+    capsys.readouterr()

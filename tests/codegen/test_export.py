@@ -95,17 +95,19 @@ def _assert_close(got, ref, n, rtol=RTOL, what=""):
     scale = np.max(np.abs(r3), axis=1, keepdims=True)
     tol = rtol * np.maximum(np.abs(r3), scale)
     err = np.abs(g3 - r3)
-    worst = float(np.max(err / np.where(tol > 0, tol, 1.0) * (tol > 0) + (err > 0) * (tol == 0) * np.inf))
+    ratio = np.where(tol > 0, err / np.where(tol > 0, tol, 1.0), np.where(err > 0, np.inf, 0.0))
+    worst = float(np.max(ratio))
     assert np.all(err <= tol), f"{what}: worst error {worst:.3g} x tolerance (rtol {rtol})"
 
 
 def _compare_on_random(ref_fn, other_fn, cm, tyre, rng, n=N_RANDOM):
-    args = [_random_arg(ref_fn, i, cm, tyre, rng, n) for i in range(ref_fn.n_in())]
+    """ref_fn and other_fn agree on n random points (evaluated with Function.map)."""
+    args = [ca.DM(_random_arg(ref_fn, i, cm, tyre, rng, n)) for i in range(ref_fn.n_in())]
     ref = ref_fn.map(n)(*args)
     got = other_fn.map(n)(*args)
     ref, got = (ref, got) if isinstance(ref, (list, tuple)) else ([ref], [got])
     for k, (g, r) in enumerate(zip(got, ref)):
-        _assert_close(np.array(g), np.array(r), n, what=f"{ref_fn.name()} output {ref_fn.name_out(k)}")
+        _assert_close(g.full(), r.full(), n, what=f"{ref_fn.name()} output {ref_fn.name_out(k)}")
 
 
 def _shared_lib(c_file: Path, out: Path) -> Path:
@@ -121,12 +123,18 @@ def _shared_lib(c_file: Path, out: Path) -> Path:
 @pytest.mark.parametrize("bake", [False, True], ids=["runtime-p", "baked-p"])
 @pytest.mark.parametrize("model", MODELS)
 def test_generated_c_matches_casadi_on_random_points(models, tyre, tmp_path, model, bake):
+    """Each function of <name>.c (gcc -O2 -fPIC -shared, loaded with casadi.external) equals the
+    in-process Function of the same name on 1000 random points.  ``<name>_simulate`` is exported
+    with 100 steps here (1000 random 1000-step trajectories are 8M numbers for the half car); the
+    default 1000 steps are checked in test_c_wrappers_match_casadi.  The tyre goes with the quarter
+    car only (compile time)."""
     cm = models[model]
-    export_c(cm, tmp_path / "out", bake_parameters=bake, tyre=tyre)
+    ty = tyre if model == "quarter_car" else None
+    export_c(cm, tmp_path / "out", bake_parameters=bake, tyre=ty, steps=100)
     so = _shared_lib(tmp_path / "out" / f"{model}.c", tmp_path / f"lib{model}_test.so")
-    fns = export_functions(cm, model, bake_parameters=bake, tyre=tyre)
+    fns = export_functions(cm, model, bake_parameters=bake, tyre=ty, steps=100)
     expected = {f"{model}_{k}" for k in ("rhs", "jac_x", "jac_u", "outputs", "rk4_step", "semi_implicit_step",
-                                         "simulate", "tyre")}
+                                         "simulate")} | ({f"{model}_tyre"} if ty else set())
     assert {f.name() for f in fns} == expected
     rng = np.random.default_rng(20240 + 2 * MODELS.index(model) + bake)
     for f in fns:
@@ -149,7 +157,7 @@ def built(models, tyre, tmp_path_factory):
             t, U = _bump(cm)
             out = tmp_path_factory.mktemp(f"{model}_{'baked' if bake else 'p'}")
             export_c(cm, out, bake_parameters=bake, tyre=tyre if model == "quarter_car" else None, inputs=U, t=t)
-            proc = subprocess.run(["make"], cwd=out, capture_output=True, text=True)
+            proc = subprocess.run(["make", "-j2"], cwd=out, capture_output=True, text=True)
             assert proc.returncode == 0, proc.stdout + proc.stderr
             cache[model, bake] = (out, t, U)
         return cache[model, bake]
@@ -290,6 +298,38 @@ def test_name_main_is_refused_or_builds(models, tmp_path):
         return
     proc = subprocess.run(["make"], cwd=out, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr[-2000:]
+
+
+_BAD_SAMPLES = {
+    "too-few-input-rows": (np.zeros((1, 11)), np.linspace(0.0, 1.0, 11)),
+    "too-few-samples": (np.zeros((2, 5)), np.linspace(0.0, 1.0, 11)),
+    "non-uniform-t": (np.zeros((2, 4)), np.array([0.0, 0.1, 0.3, 0.35])),
+}
+
+
+@pytest.mark.xfail(strict=True, reason="export_c does not validate inputs/t: a 1 x n array for a 2-input model is "
+                                       "written as a CSV with missing columns (read as 0 by main.c), too few samples "
+                                       "give an IndexError, and a non-uniform t is accepted although main.c "
+                                       "integrates with the constant step t[1] - t[0]")
+@pytest.mark.parametrize("case", list(_BAD_SAMPLES))
+def test_bad_example_inputs_raise(models, tmp_path, case):
+    U, t = _BAD_SAMPLES[case]
+    with pytest.raises(CamberError):
+        export_c(models["quarter_car"], tmp_path / "out", inputs=U, t=t)
+
+
+@needs_make
+@pytest.mark.skipif(shutil.which("cmake") is None, reason="cmake not installed")
+def test_cmake_build_gives_the_same_example(built, tmp_path):
+    out, _, _ = built("quarter_car", False)
+    src = tmp_path / "src"
+    shutil.copytree(out, src, ignore=shutil.ignore_patterns("quarter_car_sim", "*.so", "*.o"))
+    for cmd in (["cmake", "-S", str(src), "-B", str(tmp_path / "build")], ["cmake", "--build", str(tmp_path / "build")]):
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    run = [subprocess.run([exe, "maneuver_inputs.csv"], cwd=out, capture_output=True, text=True, check=True).stdout
+           for exe in (str(out / "quarter_car_sim"), str(tmp_path / "build" / "quarter_car_sim"))]
+    assert run[0] == run[1] and len(run[0].splitlines()) > 100
 
 
 def _defines(text: str) -> dict:
@@ -452,8 +492,8 @@ def test_cli_export(models, tyre, tmp_path, capsys):
     first = _tree(out)
     capsys.readouterr()
     assert main(["export", "quarter_car", "--out", str(out)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and str(out) in err and "exists" in err, err
+    err = [line for line in capsys.readouterr().err.splitlines() if not line.startswith("[camber]")]
+    assert len(err) == 1 and str(out / "quarter_car.c") in err[0] and "exists" in err[0], err
     assert _tree(out) == first
     # same bytes as the Python API with the same inputs
     export_c(cm, tmp_path / "api", inputs=U, t=t)
