@@ -283,6 +283,21 @@ def export_c(cm: CompiledModel, out: str | Path, *, name: str | None = None, ste
     name = name or cm.name
     if not name.isidentifier():
         raise CamberError(f"export: '{name}' is not a valid C identifier")
+    if name == "main":
+        raise CamberError("export: the name 'main' would overwrite the example main.c; choose another")
+    if t is None:
+        t = np.linspace(0.0, 1.0, 1001)
+    t = np.asarray(t, float).ravel()
+    U = np.zeros((cm.n_inputs, t.size)) if inputs is None else np.asarray(inputs, float)
+    if U.ndim != 2 or U.shape != (cm.n_inputs, t.size):
+        raise CamberError(f"export: inputs must be {cm.n_inputs} x {t.size} (inputs {', '.join(cm.input_names)} "
+                          f"at each time), got shape {U.shape}")
+    dt = np.diff(t)
+    if t.size < 2 or np.any(dt <= 0) or np.max(np.abs(dt - dt[0])) > 1e-9 * max(1.0, abs(t[-1])):
+        raise CamberError("export: t must be a uniform, increasing grid of at least two times (the example "
+                          "integrates with the fixed step t[1] - t[0])")
+    if not np.all(np.isfinite(U)):
+        raise CamberError("export: the sampled inputs contain non-finite values")
     out = Path(out)
     fns = export_functions(cm, name, steps=steps, bake_parameters=bake_parameters, tyre=tyre)
     byname = {f.name()[len(name) + 1:]: f for f in fns}
@@ -308,9 +323,6 @@ def export_c(cm: CompiledModel, out: str | Path, *, name: str | None = None, ste
         source = _rebind_baked(source, byname)
     N = name.upper()
     main = _MAIN.format(name=name, N=N, state_header="".join("," + s for s in cm.state_names))
-    if t is None:
-        t = np.linspace(0.0, 1.0, 1001)
-    U = np.zeros((cm.n_inputs, t.size)) if inputs is None else np.asarray(inputs, float)
     csv_rows = ["t," + ",".join(cm.input_names)]
     csv_rows += [",".join(repr(float(v)) for v in [t[k], *U[:, k]]) for k in range(t.size)]
     readme = _readme(cm, name, steps, bake_parameters, tyre)

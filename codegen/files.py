@@ -29,6 +29,9 @@ def atomic_write(path: str | Path, mode: str = "w", force: bool = False):
     path = check_writable(path, force)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)   # mkstemp makes 0600; written files get the usual permissions
     try:
         with os.fdopen(fd, mode) as fh:
             yield fh

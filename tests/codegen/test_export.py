@@ -288,8 +288,6 @@ def test_bad_c_name_raises(models, tmp_path, bad):
 
 
 @needs_make
-@pytest.mark.xfail(strict=True, reason="export_c accepts name='main': <name>.c is main.c, so the CasADi code is "
-                                       "overwritten by the example main.c and the project no longer builds")
 def test_name_main_is_refused_or_builds(models, tmp_path):
     out = tmp_path / "out"
     try:
@@ -307,10 +305,6 @@ _BAD_SAMPLES = {
 }
 
 
-@pytest.mark.xfail(strict=True, reason="export_c does not validate inputs/t: a 1 x n array for a 2-input model is "
-                                       "written as a CSV with missing columns (read as 0 by main.c), too few samples "
-                                       "give an IndexError, and a non-uniform t is accepted although main.c "
-                                       "integrates with the constant step t[1] - t[0]")
 @pytest.mark.parametrize("case", list(_BAD_SAMPLES))
 def test_bad_example_inputs_raise(models, tmp_path, case):
     U, t = _BAD_SAMPLES[case]
