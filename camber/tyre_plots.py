@@ -65,25 +65,20 @@ def plot_tyre(tyre: CompiledTyre, out: str | Path, force: bool = False, title: s
     paths.append(out / FILES[0])
     _save(fig, paths[-1], force)
 
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for Fz in loads:
-        ax.plot(k, tyre.forces(Fz, k, 0.0)["Fx"], label=f"Fz = {Fz:.0f} N")
-    ax.set(xlabel="longitudinal slip kappa [-]", ylabel="Fx [N]", title=f"{title}: longitudinal force, pure slip")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    paths.append(out / FILES[1])
-    _save(fig, paths[-1], force)
-
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for Fz in loads:
-        ax.plot(np.degrees(a), tyre.forces(Fz, 0.0, a)["Mz"], label=f"Fz = {Fz:.0f} N")
-    ax.set(xlabel="slip angle alpha [deg]", ylabel="Mz [N m]", title=f"{title}: aligning moment, pure slip")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    paths.append(out / FILES[2])
-    _save(fig, paths[-1], force)
+    sweeps = ((k, k, lambda Fz: tyre.forces(Fz, k, 0.0)["Fx"], "longitudinal slip kappa [-]", "Fx [N]",
+               "longitudinal force", FILES[1]),
+              (a, np.degrees(a), lambda Fz: tyre.forces(Fz, 0.0, a)["Mz"], "slip angle alpha [deg]", "Mz [N m]",
+               "aligning moment", FILES[2]))
+    for _, x_plot, value, xlabel, ylabel, what, fname in sweeps:   # one panel, one curve per load
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for Fz in loads:
+            ax.plot(x_plot, value(Fz), label=f"Fz = {Fz:.0f} N")
+        ax.set(xlabel=xlabel, ylabel=ylabel, title=f"{title}: {what}, pure slip")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        paths.append(out / fname)
+        _save(fig, paths[-1], force)
 
     fig, ax = plt.subplots(figsize=(6, 5))
     kk = np.linspace(-0.5, 0.5, 401)
