@@ -258,7 +258,7 @@ def fit_tyre(data: TyreData, model: str | TyreModel = "mf61", mode: str | tuple 
         if len(fitted) < len(candidates):   # a residual of the fitted ones only: no column copies per step
             key = None if model_key is None else fit_cache_key(
                 model_key, stage.output, sorted((k, v) for k, v in values.items() if k not in fitted))
-            res = ModelResidual(res.model, stage.output, fitted, values, cache_key=key)
+            res = res.subset(fitted, cache_key=key)
 
         def evaluate(th, jacobian=True):
             return res.evaluate(U, th, jacobian)

@@ -98,6 +98,7 @@ class ModelResidual:
     fitted: Sequence[str]
     values: Mapping[str, float]
     cache_key: str | None = None
+    graph: tuple | None = None   # (u, theta, y, names) of a residual this one is a subset of
 
     def __post_init__(self):
         self.fitted = list(self.fitted)
@@ -123,7 +124,21 @@ class ModelResidual:
             self._build()
         return self._function
 
+    def subset(self, fitted: Sequence[str], cache_key: str | None = None) -> "ModelResidual":
+        """The residual with only ``fitted`` free (the others at ``values``), derived from this one's
+        CasADi graph when it has one (no second SymPy translation)."""
+        graph = getattr(self, "_graph", None)
+        return ModelResidual(self.model, self.output, fitted, self.values, cache_key=cache_key, graph=graph)
+
     def _build(self) -> None:
+        if self.graph is not None:
+            u, th_full, y_full, names = self.graph
+            th = ca.SX.sym("theta", len(self.fitted))
+            values = ca.vertcat(*[th[self.fitted.index(n)] if n in self.fitted else float(self.values[n])
+                                  for n in names])
+            y = ca.substitute(y_full, th_full, values)
+            self._finish(u, th, y)
+            return
         if callable(self.model) and not isinstance(self.model, TyreModel):
             self.model = self.model()
         missing = [k for k in self.fitted if k not in self.model.parameters]
@@ -137,6 +152,10 @@ class ModelResidual:
             sym = sp.Symbol(name, real=True)
             symbols[sym] = th[self.fitted.index(name)] if name in self.fitted else ca.SX(float(self.values[name]))
         (y,) = to_casadi([self.model.expression(self.output)], symbols)
+        self._graph = (u, th, y, list(self.fitted))
+        self._finish(u, th, y)
+
+    def _finish(self, u, th, y) -> None:
         self._function = ca.Function(f"residual_{self.output}", [u, th], [y, ca.densify(ca.jacobian(y, th))],
                                      ["u", "theta"], ["y", "J"])
         self._numpy = numpy_function(self._function)
