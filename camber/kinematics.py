@@ -1,0 +1,559 @@
+"""Suspension kinematics analyses: parallel and opposite wheel travel, steering sweeps, derivatives.
+
+The analyses a suspension design tool reports, computed from a geometry file
+(:func:`camber.symbolic.kinematics.load_geometry`) by solving the closure equations
+(:mod:`camber.codegen.kinematics`) along a sweep and differentiating them by the implicit-function
+theorem.  Conventions (ISO 8855; angles in rad and lengths in m in the API, mm and deg in CSV):
+
+* ``travel``: wheel-centre height relative to the body, jounce (bump) positive.
+* ``camber``: top of the wheel outward positive.  ``toe``: toe-in positive.  ``steer``: rotation
+  about +z (to the left positive), the same sense on both sides.
+* ``caster``: steering axis top rearward positive.  ``kpi`` (kingpin inclination): top inward
+  positive.  ``scrub_radius``: the axis meets the ground inboard of the contact point positive.
+  ``trail`` (mechanical / caster trail): the axis meets the ground ahead of the contact point
+  positive.  All measured in the ground plane through the contact point, in body axes.
+* ``camber_gain`` (rad/m) and ``bump_steer`` (rad/m of toe): d camber / d travel, d toe / d travel.
+* Instant centres are those of the knuckle's motion relative to the body for the travel degree of
+  freedom, projected on the front view (``ic_y``, ``ic_z``) and the side view (``svic_x``,
+  ``svic_z``); ``nan`` when at infinity.  ``roll_centre_height`` is where the two front-view
+  lines (contact point to instant centre) of an axle cross, above the ground.
+* Anti-dive / anti-lift / anti-squat (%): ``100 tan(theta) L / h * share``, tan(theta) the slope
+  of the side-view line from the contact point (braking, outboard brakes) or the wheel centre
+  (traction, inboard drive) to the side-view instant centre, L the wheelbase, h the CG height,
+  share the axle's share of brake or drive force ([vehicle] in the geometry file).
+* ``spring_motion_ratio``: spring compression per unit wheel travel (-d spring length / d
+  travel); ``wheel_rate`` = k MR^2 + F dMR/d travel with k the spring rate and F its force.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from camber.codegen.files import atomic_write, check_writable
+from camber.codegen.kinematics import CompiledCorner
+from camber.symbolic.errors import CamberError, one_of
+from camber.symbolic.kinematics.closure import POSE_PARAMETERS, KinematicCorner, design_contact_point
+from camber.symbolic.kinematics.derivatives import MODES, SuspensionDerivatives, derivative_unit
+from camber.symbolic.kinematics.geometry import CornerGeometry, VehicleGeometry, load_geometry
+
+__all__ = ["KinematicSuspension", "KinematicsCurves", "parallel_travel", "opposite_travel", "steer_sweep",
+           "suspension_derivatives", "ANALYSES", "load_geometry", "write_derivative_table",
+           "read_derivative_table", "bundled_geometry", "bundled_geometries"]
+
+ANALYSES = ("parallel-travel", "opposite-travel", "steer", "derivatives")
+
+#: CSV / plot units of each column family (SI factor to the display unit).
+_DISPLAY = {"m": ("mm", 1e3), "rad": ("deg", 180 / math.pi), "rad/m": ("deg/m", 180 / math.pi),
+            "": ("", 1.0), "%": ("pct", 1.0), "N/m": ("N/mm", 1e-3)}
+_IP = POSE_PARAMETERS.index
+
+
+_DATA = Path(__file__).parent / "data" / "geometry"
+
+
+def bundled_geometries() -> list[str]:
+    """Names of the geometry files shipped in ``camber/data/geometry``."""
+    return sorted(p.stem for p in _DATA.glob("*.toml"))
+
+
+def bundled_geometry(name: str) -> Path:
+    """Path of a geometry file: an existing path as given, else a bundled geometry by name."""
+    path = Path(name)
+    if path.exists():
+        return path
+    bundled = _DATA / f"{path.stem}.toml"
+    if path.suffix in ("", ".toml") and path.parent == Path(".") and bundled.exists():
+        return bundled
+    raise CamberError(f"{name}: no such geometry file (bundled: {', '.join(bundled_geometries()) or 'none'})")
+
+
+class KinematicSuspension:
+    """The compiled kinematics of every corner of a geometry file.
+
+    Parameters
+    ----------
+    geometry : VehicleGeometry or str or Path
+        A loaded geometry or the path of a geometry TOML file.
+    """
+
+    def __init__(self, geometry: VehicleGeometry | str | Path):
+        self.geometry = (geometry if isinstance(geometry, VehicleGeometry)
+                         else load_geometry(bundled_geometry(str(geometry))))
+        self._corners: dict[str, CompiledCorner] = {}
+
+    def corner(self, label: str) -> CompiledCorner:
+        """The compiled corner ``"FL"``, ``"FR"``, ``"RL"`` or ``"RR"`` (built on first use)."""
+        if label not in self._corners:
+            corners = {c.label: c for c in self.geometry.corners}
+            if label not in corners:
+                raise one_of("wheel", label, corners, context=self.geometry.label, sort=False)
+            self._corners[label] = CompiledCorner(KinematicCorner(corners[label], self.geometry.cg))
+        return self._corners[label]
+
+    def axle_corners(self, axle: str) -> tuple[CompiledCorner, CompiledCorner]:
+        a = self.geometry.axle(axle)
+        return self.corner(a.left.label), self.corner(a.right.label)
+
+
+@dataclass
+class KinematicsCurves:
+    """The result of a sweep: named columns (SI) over the sweep variable.
+
+    Attributes
+    ----------
+    analysis : str
+        ``"parallel-travel"``, ``"opposite-travel"`` or ``"steer"``.
+    axle : str
+    x : str
+        Name of the sweep column (``"travel_FL"``, ``"roll_angle"``, ``"rack"``).
+    columns : dict of str to numpy.ndarray
+        Quantities per point, SI; per-wheel names end in ``_FL`` etc.
+    units : dict of str to str
+        SI unit of each column (``"m"``, ``"rad"``, ``"rad/m"``, ``""``, ``"%"``, ``"N/m"``).
+    summary : dict of str to float
+        Design-position values (SI) worth quoting.
+    """
+
+    analysis: str
+    axle: str
+    x: str
+    columns: dict[str, np.ndarray]
+    units: dict[str, str]
+    summary: dict[str, float] = field(default_factory=dict)
+    source: str = ""
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self.columns:
+            raise one_of("column", name, self.columns, context=self.analysis, sort=False)
+        return self.columns[name]
+
+    def display(self, name: str) -> tuple[np.ndarray, str]:
+        """A column in display units (mm, deg, N/mm, %) and the unit's name."""
+        unit, factor = _DISPLAY[self.units[name]]
+        return self.columns[name] * factor, unit
+
+    def header(self, name: str) -> str:
+        unit, _ = _DISPLAY[self.units[name]]
+        return f"{name}_{unit.replace('/', '_per_')}" if unit else name
+
+    def to_csv(self, path: str | Path, force: bool = False) -> Path:
+        """Write the columns in display units, with unit suffixes (``camber_deg_FL`` -> ``camber_FL_deg``)."""
+        path = check_writable(path, force)
+        names = list(self.columns)
+        with atomic_write(path, force=force) as f:
+            f.write(f"# camber kinematics: {self.analysis}, {self.axle} axle; {self.source}\n")
+            f.write(",".join(self.header(n) for n in names) + "\n")
+            data = np.column_stack([self.display(n)[0] for n in names])
+            for row in data:
+                f.write(",".join(f"{v:.10g}" for v in row) + "\n")
+        return path
+
+
+# --------------------------------------------------------------------------- per-corner quantities
+
+def _kingpin(cc: CompiledCorner, out: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray] | None:
+    """Lower and upper steering-axis points (3 x N) in body axes, or None."""
+    corner: CornerGeometry = cc.symbolic.corner
+    n = len(out["travel"])
+
+    def point(name: str) -> np.ndarray:
+        if f"{name}_x" in out:
+            return np.vstack([out[f"{name}_{c}"] for c in "xyz"])
+        return np.repeat(np.array(corner.points[name], dtype=float)[:, None], n, axis=1)
+
+    kp = corner.kingpin_points
+    if kp:
+        return point(kp[0]), point(kp[1])
+    pairs = corner.kind.virtual_kingpin
+    if not pairs:
+        return None
+    links = {l.name: l for l in corner.kind.links}
+    ends = []
+    for a, b in pairs:
+        la, lb = links[a], links[b]
+        ends.append(_closest_approach(point(la.inner), point(la.outer), point(lb.inner), point(lb.outer)))
+    return ends[0], ends[1]
+
+
+def _closest_approach(a0, a1, b0, b1) -> np.ndarray:
+    """Midpoint of the common perpendicular of lines a0-a1 and b0-b1 (3 x N arrays): a virtual ball joint."""
+    u, v, w = a1 - a0, b1 - b0, a0 - b0
+    a, b, c = (u * u).sum(0), (u * v).sum(0), (v * v).sum(0)
+    d, e = (u * w).sum(0), (v * w).sum(0)
+    den = a * c - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = (b * e - c * d) / den
+        t = (a * e - b * d) / den
+    return 0.5 * (a0 + s * u + b0 + t * v)
+
+
+def _corner_quantities(cc: CompiledCorner, Q: np.ndarray, P: np.ndarray) -> dict[str, np.ndarray]:
+    """Design-report quantities of one corner along a rig sweep (SI)."""
+    corner: CornerGeometry = cc.symbolic.corner
+    out = cc.outputs(Q, P)
+    _, d = cc.derivatives("rig", Q, P)
+    dtr = _IP("travel")
+    res = {"travel": out["travel"], "camber": out["camber"], "toe": out["toe"], "steer": out["steer"]}
+    res["camber_gain"] = d["camber"][:, dtr]
+    res["bump_steer"] = d["toe"][:, dtr]
+    c0 = design_contact_point(corner)
+    C = np.vstack([out[f"contact_{c}"] for c in "xyz"])
+    W = np.vstack([out[f"wheel_centre_{c}"] for c in "xyz"])
+    res["contact_x"], res["contact_y"], res["contact_z"] = C
+    res["half_track_change"] = corner.sign * (C[1] - c0[1])
+    res["wheelbase_change"] = C[0] - c0[0]
+    res["ground_z"] = C[2]
+
+    # steering axis
+    axis = _kingpin(cc, out)
+    if axis is not None and not corner.kind.planar:
+        lo, up = axis
+        u = up - lo
+        u = u / np.linalg.norm(u, axis=0) * np.sign(u[2])
+        res["caster"] = np.arctan2(-u[0], u[2])
+        res["kpi"] = np.arctan2(-corner.sign * u[1], u[2])
+        t = (C[2] - lo[2]) / u[2]
+        I = lo + t * u
+        s = np.vstack([out[f"spin_axis_{c}"] for c in "xyz"])
+        h = np.vstack([s[1], -s[0], np.zeros_like(s[0])])
+        h /= np.linalg.norm(h, axis=0)
+        lateral_out = corner.sign * np.vstack([-h[1], h[0], np.zeros_like(h[0])])
+        res["scrub_radius"] = ((C - I) * lateral_out).sum(0)
+        res["trail"] = ((I - C) * h).sum(0)
+    elif axis is not None:
+        lo, up = axis
+        u = up - lo
+        u = u / np.linalg.norm(u, axis=0) * np.sign(u[2])
+        res["kpi"] = np.arctan2(-corner.sign * u[1], u[2])
+        t = (C[2] - lo[2]) / u[2]
+        res["scrub_radius"] = corner.sign * (C[1] - (lo[1] + t * u[1]))
+
+    # twist of the knuckle relative to the body per unit travel
+    R = np.array([[out[f"R{i}{j}"] for j in range(3)] for i in range(3)])          # 3 x 3 x N
+    dR = np.array([[d[f"R{i}{j}"][:, dtr] for j in range(3)] for i in range(3)])
+    Om = np.einsum("ikn,jkn->ijn", dR, R)
+    w = np.vstack([Om[2, 1], Om[0, 2], Om[1, 0]])
+    vW = np.vstack([d[f"wheel_centre_{c}"][:, dtr] for c in "xyz"])
+    vC = vW + np.cross(w.T, (C - W).T).T                                          # knuckle point at C
+    with np.errstate(divide="ignore", invalid="ignore"):
+        fin = np.abs(w[0]) > 1e-9
+        res["ic_y"] = np.where(fin, W[1] - vW[2] / w[0], np.nan)
+        res["ic_z"] = np.where(fin, W[2] + vW[1] / w[0], np.nan)
+        if not corner.kind.planar:
+            fin = np.abs(w[1]) > 1e-9
+            res["svic_x"] = np.where(fin, W[0] + vW[2] / w[1], np.nan)
+            res["svic_z"] = np.where(fin, W[2] - vW[0] / w[1], np.nan)
+            res["_tan_brake"] = vC[0] / vC[2]
+            res["_tan_drive"] = vW[0] / vW[2]
+    res["_vC_y"], res["_vC_z"] = vC[1], vC[2]
+
+    for end in ("spring", "damper"):
+        if f"{end}_length" in out:
+            res[f"{end}_length"] = out[f"{end}_length"]
+            res[f"{end}_motion_ratio"] = -d[f"{end}_length"][:, dtr]
+    if corner.spring_rate is not None:
+        mr = res["spring_motion_ratio"]
+        force = corner.spring_preload + corner.spring_rate * (res["spring_length"][_design_index(P)] - res["spring_length"])
+        dmr = np.gradient(mr, res["travel"]) if len(mr) > 2 else np.zeros_like(mr)
+        res["wheel_rate"] = corner.spring_rate * mr ** 2 + force * dmr
+    return res
+
+
+def _design_index(P: np.ndarray) -> int:
+    return int(np.argmin(np.linalg.norm(P, axis=0)))
+
+
+_UNITS = {"travel": "m", "camber": "rad", "toe": "rad", "steer": "rad", "camber_gain": "rad/m",
+          "bump_steer": "rad/m", "contact_x": "m", "contact_y": "m", "contact_z": "m", "half_track_change": "m",
+          "wheelbase_change": "m", "ground_z": "m", "caster": "rad", "kpi": "rad", "scrub_radius": "m",
+          "trail": "m", "ic_y": "m", "ic_z": "m", "svic_x": "m", "svic_z": "m", "spring_length": "m",
+          "damper_length": "m", "spring_motion_ratio": "", "damper_motion_ratio": "", "wheel_rate": "N/m",
+          "camber_ground": "rad", "track_change": "m", "roll_centre_height": "m", "roll_centre_y": "m",
+          "roll_angle": "rad", "rack": "m", "anti_dive": "%", "anti_lift_braking": "%", "anti_squat": "%",
+          "anti_lift_traction": "%", "ackermann": "%", "steer_ratio": "rad/m"}
+_REPORTED = ("travel", "camber", "toe", "steer", "camber_gain", "bump_steer", "caster", "kpi", "scrub_radius",
+             "trail", "half_track_change", "wheelbase_change", "ic_y", "ic_z", "svic_x", "svic_z",
+             "spring_length", "spring_motion_ratio", "damper_length", "damper_motion_ratio", "wheel_rate")
+
+
+def _roll_centre(left: dict, right: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Crossing of the two front-view lines through the contact points, perpendicular to their velocities."""
+    yl, zl, yr, zr = left["contact_y"], left["contact_z"], right["contact_y"], right["contact_z"]
+    # line i: through (y_i, z_i) with direction (-vz, vy)
+    dl = np.vstack([-left["_vC_z"], left["_vC_y"]])
+    dr = np.vstack([-right["_vC_z"], right["_vC_y"]])
+    den = dl[0] * dr[1] - dl[1] * dr[0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = ((yr - yl) * dr[1] - (zr - zl) * dr[0]) / den
+    y = yl + s * dl[0]
+    z = zl + s * dl[1]
+    ground = 0.5 * (zl + zr)
+    return y, z - ground
+
+
+def _anti(geometry: VehicleGeometry, axle: str, res: dict, cc: CompiledCorner) -> dict[str, np.ndarray]:
+    """Anti-dive/lift/squat percentages of one corner, when the file has the vehicle data."""
+    g = geometry
+    if (g.cg is None or "_tan_brake" not in res or not {"front", "rear"} <= set(g.axles)):
+        return {}
+    corner = cc.symbolic.corner
+    c0 = design_contact_point(corner)
+    h = g.cg[2] - c0[2]
+    L = g.wheelbase
+    sx = 1.0 if c0[0] > g.cg[0] else -1.0
+    out = {}
+    if g.brake_front_fraction is not None:
+        share = g.brake_front_fraction if axle == "front" else 1 - g.brake_front_fraction
+        out["anti_dive" if axle == "front" else "anti_lift_braking"] = 100 * sx * res["_tan_brake"] * L / h * share
+    if g.drive_front_fraction is not None:
+        share = g.drive_front_fraction if axle == "front" else 1 - g.drive_front_fraction
+        out["anti_lift_traction" if axle == "front" else "anti_squat"] = 100 * sx * res["_tan_drive"] * L / h * share
+    return out
+
+
+def _assemble(suspension: KinematicSuspension, analysis: str, axle: str, P_left: np.ndarray,
+              P_right: np.ndarray, x: str, extra_x: dict | None = None) -> KinematicsCurves:
+    g = suspension.geometry
+    cl, cr = suspension.axle_corners(axle)
+    rl = _corner_quantities(cl, cl.solve("rig", P_left), P_left)
+    rr = _corner_quantities(cr, cr.solve("rig", P_right), P_right)
+    cols: dict[str, np.ndarray] = dict(extra_x or {})
+    units = {k: _UNITS[k] for k in cols}
+    for res, cc in ((rl, cl), (rr, cr)):
+        res.update(_anti(g, axle, res, cc))
+    for name in _REPORTED + ("anti_dive", "anti_lift_braking", "anti_squat", "anti_lift_traction"):
+        for res, cc in ((rl, cl), (rr, cr)):
+            if name in res:
+                cols[f"{name}_{cc.label}"] = res[name]
+                units[f"{name}_{cc.label}"] = _UNITS[name]
+    cols["track_change"] = rl["half_track_change"] + rr["half_track_change"]
+    units["track_change"] = "m"
+    rc_y, rc_h = _roll_centre(rl, rr)
+    cols["roll_centre_height"], cols["roll_centre_y"] = rc_h, rc_y
+    units["roll_centre_height"] = units["roll_centre_y"] = "m"
+    curves = KinematicsCurves(analysis=analysis, axle=axle, x=x, columns=cols, units=units,
+                              source=f"{g.label} ({g.source})")
+    i0 = _design_index(P_left)
+    curves.summary = {k: float(v[i0]) for k, v in cols.items() if np.isfinite(v[i0])}
+    return curves
+
+
+def _sweep(values, default: tuple[float, float], n: int, what: str) -> np.ndarray:
+    lo, hi = default if values is None else values
+    if not (np.isfinite(lo) and np.isfinite(hi)) or lo >= hi:
+        raise CamberError(f"{what} range must be increasing, got ({lo:g}, {hi:g})")
+    if n < 3:
+        raise CamberError(f"{what}: at least 3 points are needed, got {n}")
+    return np.linspace(lo, hi, n)
+
+
+def _suspension(geometry) -> KinematicSuspension:
+    return geometry if isinstance(geometry, KinematicSuspension) else KinematicSuspension(geometry)
+
+
+def parallel_travel(geometry, axle: str = "front", travel: tuple[float, float] | None = None,
+                    n: int = 41) -> KinematicsCurves:
+    """Both wheels of an axle move together (bump and rebound), body fixed.
+
+    Parameters
+    ----------
+    geometry : KinematicSuspension, VehicleGeometry, str or Path
+    axle : {"front", "rear"}
+    travel : (float, float), optional
+        Wheel-centre travel range (m, jounce positive); default (-0.08, 0.08).
+    n : int
+        Number of points.
+
+    Returns
+    -------
+    KinematicsCurves
+        Per wheel: camber, toe, caster, KPI, scrub radius, trail, camber gain, bump steer,
+        half-track and wheelbase change, instant centres, motion ratios, wheel rate, anti-pitch
+        percentages; per axle: track change and roll-centre height.
+    """
+    s = _suspension(geometry)
+    t = _sweep(travel, (-0.08, 0.08), n, "travel")
+    cl, cr = s.axle_corners(axle)
+    P = cl.params(travel=t)
+    return _assemble(s, "parallel-travel", axle, P, P, "travel_" + cl.label)
+
+
+def opposite_travel(geometry, axle: str = "front", travel: tuple[float, float] | None = None,
+                    n: int = 41) -> KinematicsCurves:
+    """The wheels of an axle move in opposite directions (body roll on a rig), body fixed.
+
+    The left wheel moves by ``travel``, the right by ``-travel``.  ``roll_angle`` is the body's
+    roll relative to the axle, right-hand about +x (left side up positive): the left wheel in
+    jounce means the body's left side is down, ``roll_angle = -atan(2 travel / track)``.
+    ``camber_ground_XX`` is the camber relative to the ground the body would have on level
+    ground at that roll angle.
+    """
+    s = _suspension(geometry)
+    t = _sweep(travel, (-0.06, 0.06), n, "travel")
+    cl, cr = s.axle_corners(axle)
+    track = s.geometry.track(axle)
+    roll = -np.arctan2(2 * t, track)
+    curves = _assemble(s, "opposite-travel", axle, cl.params(travel=t), cr.params(travel=-t), "roll_angle",
+                       {"roll_angle": roll})
+    for cc in (cl, cr):
+        sign = cc.symbolic.corner.sign
+        name = f"camber_ground_{cc.label}"
+        curves.columns[name] = curves.columns[f"camber_{cc.label}"] - sign * roll
+        curves.units[name] = "rad"
+    return curves
+
+
+def steer_sweep(geometry, axle: str = "front", rack: tuple[float, float] | None = None,
+                n: int = 41) -> KinematicsCurves:
+    """Rack travel with the wheel centres at design height (a steering sweep on a rig).
+
+    ``rack`` (m) moves the steering rack to the left (+y); default (-0.06, 0.06).  Adds
+    ``steer_ratio_XX`` (rad of steer per m of rack) and, with both axles in the file,
+    ``ackermann`` (%): 100 (d_inner - d_outer) / (d_inner - d_outer,Ackermann) with
+    cot d_outer,Ackermann - cot d_inner = track / wheelbase.
+    """
+    s = _suspension(geometry)
+    cl, cr = s.axle_corners(axle)
+    if not cl.symbolic.corner.steered:
+        raise CamberError(f"{s.geometry.label}: the {axle} axle is not steered (set steered = true in [{axle}])")
+    r = _sweep(rack, (-0.06, 0.06), n, "rack")
+    P = cl.params(rack=r)
+    curves = _assemble(s, "steer", axle, P, P, "rack", {"rack": r})
+    for cc in (cl, cr):
+        _, d = cc.derivatives("rig", cc.solve("rig", P), P)
+        curves.columns[f"steer_ratio_{cc.label}"] = d["steer"][:, _IP("rack")]
+        curves.units[f"steer_ratio_{cc.label}"] = "rad/m"
+    g = s.geometry
+    if {"front", "rear"} <= set(g.axles) and axle == "front":
+        dl, dr = curves.columns[f"steer_{cl.label}"], curves.columns[f"steer_{cr.label}"]
+        inner = np.where(dl > 0, dl, -dr)       # left turn: the left wheel is inside
+        outer = np.where(dl > 0, dr, -dl)
+        ratio = g.track(axle) / g.wheelbase
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ideal = np.arctan(1.0 / (1.0 / np.tan(inner) + ratio))
+            ack = 100 * (inner - outer) / (inner - ideal)
+        curves.columns["ackermann"] = np.where(np.abs(inner) > math.radians(1.0), ack, np.nan)
+        curves.units["ackermann"] = "%"
+    return curves
+
+
+# ------------------------------------------------------------------------------- derivatives
+
+_TABLE_OUTPUTS = {"x": "contact_ground_x", "y": "contact_ground_y", "z": "travel", "camber": "inclination_ground",
+                  "steer": "steer_ground", "spring": "spring_length", "damper": "damper_length"}
+
+
+def suspension_derivatives(geometry, bounce: float = 0.0, roll: float = 0.0, pitch: float = 0.0,
+                           rack: float = 0.0) -> SuspensionDerivatives:
+    """Maalej's suspension derivatives of every wheel at a body operating point.
+
+    Each corner's contact point stays on the ground plane while the body moves (Maalej §3.3); the
+    derivatives of (x, y, z, camber, steer, spring, damper) with respect to (bounce, roll, pitch,
+    yaw) about the CG come from the implicit-function theorem.  See
+    :mod:`camber.symbolic.kinematics.derivatives` for the quantities and signs.
+
+    Parameters
+    ----------
+    geometry : KinematicSuspension, VehicleGeometry, str or Path
+        Needs ``[vehicle] cg``.
+    bounce : float
+        Body heave from design (m, up).
+    roll, pitch : float
+        Body roll and pitch from design (rad, ISO 8855).
+    rack : float
+        Rack travel (m, to the left).
+    """
+    s = _suspension(geometry)
+    g = s.geometry
+    g.require_cg("the suspension derivatives (the body modes turn about it)")
+    values = {}
+    for corner in g.corners:
+        cc = s.corner(corner.label)
+        P = cc.params(bounce=bounce, roll=roll, pitch=pitch, rack=rack)
+        Q = cc.solve("ground", P)
+        _, d = cc.derivatives("ground", Q, P)
+        entries = {}
+        for q, name in _TABLE_OUTPUTS.items():
+            if name in d:
+                for m in MODES:
+                    entries[(q, m)] = float(d[name][0, _IP(m)])
+        values[corner.label] = entries
+    track = {a: g.track(a) for a in g.axles}
+    wheelbase = g.wheelbase if {"front", "rear"} <= set(g.axles) else None
+    return SuspensionDerivatives(values, source=f"{g.label} ({g.source})",
+                                 operating_point={"bounce": bounce, "roll": roll, "pitch": pitch, "rack": rack},
+                                 track=track, wheelbase=wheelbase)
+
+
+def write_derivative_table(table: SuspensionDerivatives, path: str | Path, force: bool = False,
+                           axes: str = "ISO", length_unit: str = "m") -> Path:
+    """Write a derivative table as CSV: ``derivative,unit,FL,FR,RL,RR`` (Maalej Tables 6.1/6.2 form).
+
+    ``axes="SAE"`` with ``length_unit="in"`` gives Maalej's own axes and units.  The first line
+    records the axes (``# axes: ISO``), which :func:`read_derivative_table` needs.
+    """
+    path = check_writable(path, force)
+    if axes not in ("ISO", "SAE"):
+        raise CamberError(f"axes must be ISO or SAE, got {axes!r}")
+    from camber.symbolic.kinematics.derivatives import MODE_UNITS, QUANTITY_UNITS
+    from camber.symbolic.units import conversion_factor
+    k = conversion_factor(length_unit, where="length unit")
+    with atomic_write(path, force=force) as f:
+        f.write(f"# axes: {axes}\n# {table.source}\n")
+        if table.operating_point:
+            f.write("# operating point (SI): "
+                    + ", ".join(f"{n}={v:g}" for n, v in table.operating_point.items()) + "\n")
+        f.write("derivative,unit," + ",".join(table.wheels) + "\n")
+        sae = table.to_sae(length_unit) if axes == "SAE" else None
+        for name, _, vals in table.rows():
+            q, m = name[1:].split("/d")
+            qu = length_unit if QUANTITY_UNITS[q] == "m" else "rad"
+            mu = length_unit if MODE_UNITS[m] == "m" else "rad"
+            if sae is not None:
+                shown = [sae[w].get((q, m), math.nan) for w in table.wheels]
+            else:
+                factor = (1 / k if qu == length_unit else 1.0) / (1 / k if mu == length_unit else 1.0)
+                shown = [vals[w] * factor for w in table.wheels]
+            f.write(f"{name},{qu}/{mu}," + ",".join("" if math.isnan(v) else f"{v:.8g}" for v in shown) + "\n")
+    return path
+
+
+def read_derivative_table(path: str | Path) -> SuspensionDerivatives:
+    """Read a derivative table written by :func:`write_derivative_table` or measured (SPMD).
+
+    The file starts with ``# axes: ISO`` or ``# axes: SAE``; then a header
+    ``derivative,unit,<wheels>`` with wheel labels FL, FR, RL, RR (any subset, any order); one
+    row per derivative (``dcamber/droll,rad/rad,0.903``), empty cells for missing values.
+    """
+    from camber.io.table import read_rows
+    path = Path(path)
+    axes = None
+    try:
+        for line in path.read_text(encoding="utf-8").splitlines():
+            if line.startswith("#") and "axes:" in line:
+                axes = line.split("axes:", 1)[1].strip().split()[0]
+                break
+    except FileNotFoundError:
+        raise CamberError(f"{path}: no such file") from None
+    if axes is None:
+        raise CamberError(f"{path.name}: line 1 must state the axes ('# axes: ISO' or '# axes: SAE')")
+    _, header, rows = read_rows(path)
+    if header[:2] != ["derivative", "unit"]:
+        raise CamberError(f"{path.name}: header must start with 'derivative,unit', got {','.join(header[:2])}")
+    wheels = header[2:]
+    table_rows = []
+    for line, cells in rows:
+        if len(cells) != len(header):
+            raise CamberError(f"{path.name}:{line}: expected {len(header)} cells, got {len(cells)}")
+        vals = {}
+        for w, cell in zip(wheels, cells[2:]):
+            try:
+                vals[w] = float(cell) if cell.strip() else math.nan
+            except ValueError:
+                raise CamberError(f"{path.name}:{line}: {w} value {cell!r} is not a number") from None
+        table_rows.append((cells[0], cells[1], vals))
+    return SuspensionDerivatives.from_rows(table_rows, source=path.name, axes=axes)

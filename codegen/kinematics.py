@@ -1,0 +1,218 @@
+"""Numeric suspension kinematics: the closure equations compiled to CasADi and solved by Newton.
+
+:class:`CompiledCorner` turns a :class:`~camber.symbolic.kinematics.closure.KinematicCorner` into
+CasADi functions of (pose q, parameters p, geometry hp):
+
+* ``solve(mode, P)``: the knuckle pose for each column of ``P`` (6 x N: travel, rack, bounce,
+  roll, pitch, yaw) by Newton's method (``casadi.rootfinder``), continued from the design
+  position outward in both directions in one ``mapaccum`` call each;
+* ``outputs(Q, P)``: every pose quantity (camber, toe, contact point, spring length, ...);
+* ``derivatives(mode, Q, P)``: the implicit-function derivatives dq/dp = -G_q^{-1} G_p and
+  dh/dp = h_q dq/dp + h_p, evaluated with ``casadi.solve`` (never a symbolic inverse).
+
+Geometry values are a function input, not constants, so one compiled corner serves any hardpoint
+set of the same topology.  A loop that cannot close raises a :class:`CamberError` naming the
+corner, the requested travel/rack/body motion and the constraint that stays open; a singular
+design position (parallel or dependent links) names the constraints involved.
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+
+import casadi
+import numpy as np
+
+from camber.codegen.translate import to_casadi
+from camber.symbolic.errors import CamberError
+from camber.symbolic.kinematics.closure import POSE_PARAMETERS, KinematicCorner
+
+__all__ = ["CompiledCorner", "compile_corner"]
+
+_MODES = ("rig", "ground")
+#: Largest closure residual accepted as "closed" (m, a length error of the links).
+TOLERANCE = 1e-9
+
+
+class CompiledCorner:
+    """CasADi functions for one corner's closure equations and pose quantities.
+
+    Parameters
+    ----------
+    corner : KinematicCorner
+        The symbolic corner.
+    """
+
+    def __init__(self, corner: KinematicCorner):
+        self.symbolic = corner
+        self.label = corner.label
+        self.where = corner.corner.where
+        nq = len(corner.q)
+        q = casadi.SX.sym("q", nq)
+        p = casadi.SX.sym("p", len(POSE_PARAMETERS))
+        hp = casadi.SX.sym("hp", len(corner.hardpoints))
+        symbols = {s: q[i] for i, s in enumerate(corner.q)}
+        symbols.update({s: p[i] for i, s in enumerate(corner.p)})
+        symbols.update({s: hp[i] for i, s in enumerate(corner.hardpoints)})
+        self.output_names = corner.output_names()
+        exprs = [corner.equations[m] for m in _MODES] + [sp_matrix(corner.outputs[n] for n in self.output_names)]
+        translated = to_casadi(exprs, symbols)
+        self._g = dict(zip(_MODES, translated[:2]))
+        h = translated[2]
+        self.hp = np.array([corner.values[s] for s in corner.hardpoints], dtype=float)
+        self._q, self._p, self._hp = q, p, hp
+        self._h = h
+        self.residual = {m: casadi.Function(f"{self.label}_g_{m}", [q, p, hp], [self._g[m]]) for m in _MODES}
+        self.h = casadi.Function(f"{self.label}_h", [q, p, hp], [h])
+        self.nq = nq
+        self.check_design()
+
+    # ----------------------------------------------------------------------------- functions
+    def _rootfinder(self, mode: str) -> casadi.Function:
+        q, p, hp = self._q, self._p, self._hp
+        rf = casadi.rootfinder(f"{self.label}_{mode}", "newton",
+                               {"x": q, "p": casadi.vertcat(p, hp), "g": self._g[mode]},
+                               {"abstol": 1e-14, "abstolStep": 1e-14, "max_iter": 60, "error_on_fail": False})
+        q0 = casadi.SX.sym("q0", self.nq)
+        return casadi.Function(f"{self.label}_step_{mode}", [q0, p, hp], [rf(q0, casadi.vertcat(p, hp))])
+
+    @cached_property
+    def _steps(self) -> dict[str, casadi.Function]:
+        return {m: self._rootfinder(m) for m in _MODES}
+
+    def _sweep(self, mode: str, n: int) -> casadi.Function:
+        key = (mode, n)
+        cache = self.__dict__.setdefault("_sweeps", {})
+        if key not in cache:
+            cache[key] = self._steps[mode].mapaccum(f"{self.label}_sweep_{mode}_{n}", n)
+        return cache[key]
+
+    @cached_property
+    def _derivative_functions(self) -> dict[str, casadi.Function]:
+        q, p, hp, h = self._q, self._p, self._hp, self._h
+        out = {}
+        for m in _MODES:
+            g = self._g[m]
+            dq = -casadi.solve(casadi.jacobian(g, q), casadi.jacobian(g, p))
+            dh = casadi.mtimes(casadi.jacobian(h, q), dq) + casadi.jacobian(h, p)
+            out[m] = casadi.Function(f"{self.label}_d_{m}", [q, p, hp], [dq, dh])
+        return out
+
+    # ------------------------------------------------------------------------------- checks
+    def check_design(self) -> None:
+        """Refuse a design position whose closure Jacobian is singular, naming the constraints."""
+        jac = casadi.Function("jq", [self._q, self._p, self._hp], [casadi.jacobian(self._g["rig"], self._q)])
+        J = np.array(jac(np.zeros(self.nq), np.zeros(len(POSE_PARAMETERS)), self.hp))
+        # scale rows to unit norm so that link lengths do not matter
+        norms = np.linalg.norm(J, axis=1)
+        names = self.symbolic.equation_names["rig"]
+        for i, n in enumerate(norms):
+            if n < 1e-12:
+                raise CamberError(f"{self.where}: constraint '{names[i]}' does not constrain the knuckle")
+        U, S, _ = np.linalg.svd(J / norms[:, None])
+        if S[-1] < 1e-8 * S[0]:
+            weights = np.abs(U[:, -1])
+            involved = [names[i] for i in np.argsort(-weights) if weights[i] > 0.1]
+            raise CamberError(f"{self.where}: the mechanism is singular at design (parallel or dependent "
+                              f"links): {'; '.join(involved)}")
+
+    # ------------------------------------------------------------------------------ solving
+    def params(self, **values) -> np.ndarray:
+        """A 6 x N parameter array from keyword arrays (``travel=..., rack=..., roll=...``)."""
+        for k in values:
+            if k not in POSE_PARAMETERS:
+                raise CamberError(f"unknown pose parameter '{k}'; valid: {', '.join(POSE_PARAMETERS)}")
+        n = max((np.size(v) for v in values.values()), default=1)
+        P = np.zeros((len(POSE_PARAMETERS), n))
+        for i, name in enumerate(POSE_PARAMETERS):
+            if name in values:
+                P[i] = np.broadcast_to(np.asarray(values[name], dtype=float), (n,))
+        return P
+
+    def solve(self, mode: str, P: np.ndarray, hp: np.ndarray | None = None) -> np.ndarray:
+        """Knuckle poses for the parameter columns of ``P``.
+
+        Parameters
+        ----------
+        mode : {"rig", "ground"}
+            The sixth equation (see :mod:`camber.symbolic.kinematics.closure`).
+        P : numpy.ndarray, shape (6, N)
+            travel (m), rack (m), bounce (m), roll, pitch, yaw (rad) per point.
+        hp : numpy.ndarray, optional
+            Geometry values (default the corner's own).
+
+        Returns
+        -------
+        numpy.ndarray, shape (nq, N)
+            Pose coordinates.  The sweep is continued from the column nearest the design
+            position outward, each Newton solve starting from its neighbour's solution.
+
+        Raises
+        ------
+        CamberError
+            If the loops cannot close at some column (names the column's parameters).
+        """
+        P = np.atleast_2d(np.asarray(P, dtype=float))
+        if P.shape[0] != len(POSE_PARAMETERS):
+            P = P.reshape(len(POSE_PARAMETERS), -1)
+        hp = self.hp if hp is None else np.asarray(hp, dtype=float)
+        n = P.shape[1]
+        start = int(np.argmin(np.linalg.norm(P, axis=0)))
+        Q = np.empty((self.nq, n))
+        q0 = np.zeros(self.nq)
+        fwd = P[:, start:]
+        Q[:, start:] = np.array(self._sweep(mode, fwd.shape[1])(q0, fwd, hp))
+        if start > 0:
+            back = P[:, start - 1::-1]
+            Q[:, start - 1::-1] = np.array(self._sweep(mode, back.shape[1])(Q[:, start], back, hp))
+        self._check_closed(mode, Q, P, hp, start)
+        return Q
+
+    def _check_closed(self, mode, Q, P, hp, start) -> None:
+        n = Q.shape[1]
+        res = np.array(self.residual[mode].map(n)(Q, P, hp)).reshape(-1, n)
+        bad = np.flatnonzero(~np.all(np.abs(res) < TOLERANCE, axis=0) | ~np.all(np.isfinite(Q), axis=0))
+        if bad.size == 0:
+            return
+        # the first failure met going outward from the design point
+        j = bad[np.argmin(np.abs(bad - start))]
+        worst = int(np.nanargmax(np.abs(res[:, j]))) if np.all(np.isfinite(res[:, j])) else 0
+        what = ", ".join(f"{name} {P[i, j]:+.4g} {'m' if i < 3 else 'rad'}"
+                         for i, name in enumerate(POSE_PARAMETERS) if P[i, j] != 0) or "design"
+        raise CamberError(f"{self.where}: the suspension cannot reach {what}: the loop does not close "
+                          f"({self.symbolic.equation_names[mode][worst]})")
+
+    def outputs(self, Q: np.ndarray, P: np.ndarray, hp: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Pose quantities (SI; see :meth:`KinematicCorner.output_names`) for each column."""
+        hp = self.hp if hp is None else hp
+        n = Q.shape[1]
+        H = np.array(self.h.map(n)(Q, P, hp)).reshape(-1, n)
+        return dict(zip(self.output_names, H))
+
+    def derivatives(self, mode: str, Q: np.ndarray, P: np.ndarray, hp: np.ndarray | None = None):
+        """Implicit-function derivatives at each column.
+
+        Returns
+        -------
+        dq : numpy.ndarray, shape (N, nq, 6)
+            dq/dp.
+        dh : dict of str to numpy.ndarray, shape (N, 6)
+            d(output)/dp, columns in :data:`POSE_PARAMETERS` order.
+        """
+        hp = self.hp if hp is None else hp
+        n = Q.shape[1]
+        dq, dh = self._derivative_functions[mode].map(n)(Q, P, hp)
+        m = len(POSE_PARAMETERS)
+        dq = np.array(dq).reshape(self.nq, n, m).transpose(1, 0, 2)
+        dh = np.array(dh).reshape(len(self.output_names), n, m).transpose(1, 0, 2)
+        return dq, {name: dh[:, i, :] for i, name in enumerate(self.output_names)}
+
+
+def sp_matrix(exprs):
+    import sympy
+    return sympy.Matrix(list(exprs))
+
+
+def compile_corner(corner: KinematicCorner) -> CompiledCorner:
+    """Compile a symbolic corner (see :class:`CompiledCorner`)."""
+    return CompiledCorner(corner)
