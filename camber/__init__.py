@@ -9,6 +9,7 @@ are re-exported lazily, so ``import camber.symbolic`` never loads CasADi.
 >>> cm, hit = camber.compiled("quarter_car")            # CasADi Functions, cached on disk
 >>> result = camber.simulate(cm, t, {"z_r": road})      # named time series
 >>> tyre = camber.tyre("mf61_example.tir")              # Magic Formula from a .tir file
+>>> table = camber.suspension_derivatives("sedan")      # Maalej's suspension derivatives
 """
 
 from __future__ import annotations
@@ -34,6 +35,13 @@ _EXPORTS = {
     "compile_tyre": "camber.codegen.tyres",
     "maneuver_inputs": "camber.maneuvers",
     "MANEUVERS": "camber.maneuvers",
+    "load_geometry": "camber.kinematics",
+    "KinematicSuspension": "camber.kinematics",
+    "parallel_travel": "camber.kinematics",
+    "opposite_travel": "camber.kinematics",
+    "steer_sweep": "camber.kinematics",
+    "suspension_derivatives": "camber.kinematics",
+    "SuspensionDerivatives": "camber.symbolic.kinematics.derivatives",
 }
 
 __all__ = ["__version__", *_EXPORTS]

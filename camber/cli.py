@@ -9,6 +9,8 @@
     camber tire plot FILE.tir --out DIR [--pure] [--limits] [--mount SIDE] [--force]
     camber fit DATA.csv --model MODEL [--mode MODE] [--start START.tir] --out FITTED.tir [--report DIR] [--force]
     camber export MODEL --out DIR [--tire FILE.tir] [--bake-parameters] [--force]
+    camber kinematics GEOMETRY --analysis NAME --out DIR [--axle AXLE] [--travel MIN MAX] [--rack MIN MAX]
+                      [--points N] [--force]
     camber demo [--out DIR] [--force]
 
 Bad input ends with one line on stderr naming the file, key or value, and exit status 2.
@@ -17,6 +19,7 @@ Bad input ends with one line on stderr naming the file, key or value, and exit s
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -224,6 +227,111 @@ def cmd_export(args) -> int:
     return 0
 
 
+def _mm_range(values, option: str) -> tuple[float, float] | None:
+    """``['-50', '80']`` (mm) -> ``(-0.05, 0.08)`` (m), with a one-line error for a bad range."""
+    if values is None:
+        return None
+    try:
+        lo, hi = (float(v) for v in values)
+    except ValueError:
+        raise CamberError(f"{option} {' '.join(values)}: expected two numbers MIN MAX in mm, e.g. {option} -60 60") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)) or lo >= hi:
+        raise CamberError(f"{option} {lo:g} {hi:g}: the range must be increasing (MIN < MAX, mm)")
+    return lo / 1e3, hi / 1e3
+
+
+def cmd_kinematics(args) -> int:
+    from camber.kinematics import (ANALYSES, KinematicSuspension, bundled_geometry, load_geometry, opposite_travel,
+                                   parallel_travel, steer_sweep, suspension_derivatives, write_derivative_table)
+    from camber.kinematics_plots import (derivative_table_text, figure_files, plot_curves, plot_derivative_table,
+                                         summary_table)
+    from camber.symbolic.errors import one_of
+    from camber.symbolic.kinematics.derivatives import SuspensionDerivatives
+
+    # validate everything before any work
+    analysis = args.analysis
+    if analysis not in ANALYSES:
+        raise one_of("analysis", analysis, ANALYSES, sort=False)
+    travel, rack = _mm_range(args.travel, "--travel"), _mm_range(args.rack, "--rack")
+    if travel is not None and analysis not in ("parallel-travel", "opposite-travel"):
+        raise CamberError(f"--travel applies to --analysis parallel-travel and opposite-travel, not {analysis}")
+    if rack is not None and analysis != "steer":
+        raise CamberError(f"--rack applies to --analysis steer, not {analysis}")
+    if args.points is not None and analysis == "derivatives":
+        raise CamberError("--points applies to the sweeps (parallel-travel, opposite-travel, steer), not derivatives")
+    if args.points is not None and args.points < 3:
+        raise CamberError(f"--points {args.points}: at least 3 points are needed")
+    if args.axle is not None and args.axle not in ("front", "rear"):
+        raise one_of("axle", args.axle, ("front", "rear"), sort=False)
+    geometry = load_geometry(bundled_geometry(args.geometry))
+    label = geometry.label
+    if args.axle is not None and args.axle not in geometry.axles:
+        raise CamberError(f"{label}: no [{args.axle}] axle in the file (it has: {', '.join(geometry.axles)})")
+    axles = [args.axle] if args.axle else list(geometry.axles)
+    if analysis == "steer":
+        steered = [a for a in axles if geometry.axle(a).left.steered]
+        if not steered:
+            which = f"the {args.axle} axle is not steered" if args.axle else "no axle is steered"
+            raise CamberError(f"{label}: {which}; the steer analysis needs steered = true in "
+                              f"[{args.axle or 'front'}] (and a tie rod or toe link)")
+        axles = steered
+    if analysis == "derivatives":
+        geometry.require_cg("the suspension derivatives (the body modes turn about it)")
+        names = ["suspension_derivatives.csv", "suspension_derivatives_sae_in.csv", "suspension_derivatives.png"]
+    else:
+        names = [n for a in axles for n in [f"{analysis}_{a}.csv"] + figure_files(analysis, a)]
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise CamberError(f"{out}: exists and is not a directory")
+    _outputs_free(out, names, args.force)
+
+    suspension = KinematicSuspension(geometry)
+    for a in axles:
+        wheels = [c.label for c in geometry.axle(a).corners]
+        _progress(f"{label}: compiling the kinematics of {', '.join(wheels)} ({a} axle)")
+        suspension.axle_corners(a)
+    t0 = time.perf_counter()
+    if analysis == "derivatives":
+        table = suspension_derivatives(suspension)
+        if args.axle:
+            keep = {c.label for c in geometry.axle(args.axle).corners}
+            table = SuspensionDerivatives({w: e for w, e in table.values.items() if w in keep}, source=table.source,
+                                          operating_point=table.operating_point, track=table.track,
+                                          wheelbase=table.wheelbase)
+        _progress(f"derivatives of {', '.join(table.wheels)} in {time.perf_counter() - t0:.2f} s")
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            written = [write_derivative_table(table, out / names[0], force=args.force),
+                       write_derivative_table(table, out / names[1], force=args.force, axes="SAE", length_unit="in"),
+                       plot_derivative_table(table, out / names[2], force=args.force)]
+        except OSError as exc:
+            raise CamberError(f"{exc.filename or out}: cannot write: {exc.strerror}") from None
+        print(derivative_table_text(table))
+        print(f"wrote {', '.join(str(p) for p in written)} (SAE axes, inches: {names[1]})")
+        return 0
+
+    n = {} if args.points is None else {"n": args.points}
+    run = {"parallel-travel": lambda a: parallel_travel(suspension, a, travel, **n),
+           "opposite-travel": lambda a: opposite_travel(suspension, a, travel, **n),
+           "steer": lambda a: steer_sweep(suspension, a, rack, **n)}[analysis]
+    results = []
+    for a in axles:                                   # every sweep first: a failure writes nothing
+        _progress(f"{analysis}, {a} axle: solving the closure along the sweep")
+        results.append(run(a))
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        written = []
+        for curves in results:
+            written.append(curves.to_csv(out / f"{analysis}_{curves.axle}.csv", force=args.force))
+            written += plot_curves(curves, out, force=args.force, geometry=geometry)
+    except OSError as exc:
+        raise CamberError(f"{exc.filename or out}: cannot write: {exc.strerror}") from None
+    for curves in results:
+        print(summary_table(curves))
+    print(f"wrote {len(written)} files in {out}: {', '.join(p.name for p in written)}")
+    return 0
+
+
 def cmd_demo(args) -> int:
     from camber.demo import run_demo
 
@@ -314,6 +422,20 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--loss", default="linear", choices=("linear", "huber"), help="least squares or Huber (robust)")
     s.add_argument("--force", action="store_true", help="overwrite existing output")
     s.set_defaults(func=cmd_fit)
+
+    s = sub.add_parser("kinematics", help="suspension kinematics of a geometry file: sweeps or derivatives; CSV, PNG")
+    s.add_argument("geometry", help="geometry TOML file, or the name of a bundled one")
+    s.add_argument("--analysis", required=True,
+                   help="parallel-travel, opposite-travel, steer or derivatives (Maalej's suspension derivatives)")
+    s.add_argument("--out", required=True, help="output directory")
+    s.add_argument("--axle", help="front or rear (default: every axle in the file; steer: every steered axle)")
+    s.add_argument("--travel", nargs=2, metavar=("MIN", "MAX"),
+                   help="wheel travel range [mm], bump positive (default -80 80; opposite travel -60 60)")
+    s.add_argument("--rack", nargs=2, metavar=("MIN", "MAX"), help="rack travel range [mm], to the left positive "
+                   "(default -60 60)")
+    s.add_argument("--points", type=int, help="points along the sweep (default 41)")
+    s.add_argument("--force", action="store_true", help="overwrite existing output")
+    s.set_defaults(func=cmd_kinematics)
 
     s = sub.add_parser("demo", help="the main job on bundled defaults; writes DIR/report.md")
     s.add_argument("--out", default="camber-demo", help="output directory (default camber-demo/)")

@@ -22,9 +22,10 @@ from camber.models import compiled, model
 __all__ = ["run_demo"]
 
 FILES = ["report.md", "quarter_car_equations.tex", "quarter_car_bump.png", "quarter_car_random_road.png",
-         "quarter_car_bump.csv", "half_car_bump.png", "tyres", "fit", "export"]
+         "quarter_car_bump.csv", "half_car_bump.png", "tyres", "fit", "export", "kinematics"]
 DEMO_TIR = "mf61_example.tir"
 DEMO_CLASSIC = "pacejka87_fy"
+DEMO_GEOMETRY = "sedan"
 
 
 def _modes(A: np.ndarray) -> list[tuple[float, float, float]]:
@@ -183,6 +184,134 @@ def _export_section(out: Path, force: bool, cm) -> list[str]:
                     f"{err:.1e}.", ""]
 
 
+def _fmt(value: float, digits: int = 3) -> str:
+    return "-" if value is None or not np.isfinite(value) else f"{value:.{digits}f}"
+
+
+def _kinematics_section(out: Path, force: bool) -> list[str]:
+    """Parallel and opposite travel of the bundled sedan, its derivative table, Maalej's 2-D check."""
+    from camber.kinematics import (KinematicSuspension, opposite_travel, parallel_travel, suspension_derivatives,
+                                   write_derivative_table)
+    from camber.kinematics_plots import plot_curves
+
+    kin = out / "kinematics"
+    kin.mkdir(exist_ok=True)
+    t0 = time.perf_counter()
+    sus = KinematicSuspension(DEMO_GEOMETRY)
+    g = sus.geometry
+    lines = ["## 8. Suspension kinematics", "",
+             f"Bundled geometry `{DEMO_GEOMETRY}.toml`: {g.source}. Front {g.axles['front'].kind.description}; rear "
+             f"{g.axles['rear'].kind.description}. Track {g.track('front') * 1e3:.0f} / {g.track('rear') * 1e3:.0f} mm, "
+             f"wheelbase {g.wheelbase * 1e3:.0f} mm. ISO 8855 axes; camber top-out positive, toe-in positive.", ""]
+    rows = [("camber gain [deg/10 mm]", "camber_gain", 180 / np.pi / 100),
+            ("bump steer (toe) [deg/10 mm]", "bump_steer", 180 / np.pi / 100),
+            ("caster [deg]", "caster", 180 / np.pi), ("kingpin inclination [deg]", "kpi", 180 / np.pi),
+            ("scrub radius [mm]", "scrub_radius", 1e3), ("mechanical trail [mm]", "trail", 1e3),
+            ("spring motion ratio [-]", "spring_motion_ratio", 1.0), ("wheel rate [N/mm]", "wheel_rate", 1e-3),
+            ("anti-dive / anti-lift (braking) [%]", ("anti_dive", "anti_lift_braking"), 100.0),
+            ("anti-squat / anti-lift (traction) [%]", ("anti_squat", "anti_lift_traction"), 100.0)]
+    curves = {}
+    figures = []
+    for axle in ("front", "rear"):
+        c = parallel_travel(sus, axle)
+        curves[axle] = c
+        c.to_csv(kin / f"parallel-travel_{axle}.csv", force=force)
+        figures += plot_curves(c, kin, force=force)
+    table = ["| design value (left wheel) | front | rear |", "|---|---|---|"]
+    for label, key, k in rows:
+        cells = []
+        for axle, wheel in (("front", "FL"), ("rear", "RL")):
+            keys = key if isinstance(key, tuple) else (key,)
+            v = next((curves[axle].summary.get(f"{kk}_{wheel}") for kk in keys
+                      if f"{kk}_{wheel}" in curves[axle].summary), None)
+            cells.append(_fmt(None if v is None else v * k, 2))
+        table.append(f"| {label} | {cells[0]} | {cells[1]} |")
+    table.append(f"| roll-centre height [mm] | {_fmt(curves['front'].summary['roll_centre_height'] * 1e3, 1)} | "
+                 f"{_fmt(curves['rear'].summary['roll_centre_height'] * 1e3, 1)} |")
+    f = curves["front"]
+    cam, _ = f.display("camber_FL")
+    tr, _ = f.display("travel_FL")
+    lines += ["Parallel wheel travel, +-80 mm (body fixed, both wheels together):", ""] + table + [
+        "", f"Front camber goes from {cam[0]:+.2f} deg at {tr[0]:.0f} mm to {cam[-1]:+.2f} deg at {tr[-1]:+.0f} mm; "
+        f"front track changes by {np.ptp(f.display('track_change')[0]):.1f} mm over the travel.", ""]
+    lines += [f"![{p.stem}](kinematics/{p.name})" for p in figures if "camber" in p.stem or "roll_centre" in p.stem] + [""]
+
+    o = opposite_travel(sus, "front")
+    o.to_csv(kin / "opposite-travel_front.csv", force=force)
+    ofig = plot_curves(o, kin, force=force)
+    roll = o["roll_angle"]
+    i0 = o.design_index
+    outer = np.gradient(o["camber_ground_FR"], roll)[i0]      # left turn: body rolls right (roll > 0), FR is outside
+    rc_y, _ = o.display("roll_centre_y")
+    lines += ["Opposite wheel travel (roll) of the front axle: with the body rolling towards the outer (right) wheel, "
+              f"that wheel's camber to the ground changes by {outer:+.3f} deg per deg of roll (the suspension recovers "
+              f"{100 * (1 - abs(outer)):.0f} % of the body's lean); the roll centre moves {np.ptp(rc_y):.0f} mm sideways "
+              f"over {np.degrees(np.ptp(roll)):.1f} deg of roll.", ""]
+    lines += [f"![{p.stem}](kinematics/{p.name})" for p in ofig if "camber" in p.stem] + [""]
+
+    table_d = suspension_derivatives(sus)
+    write_derivative_table(table_d, kin / "suspension_derivatives.csv", force=force)
+    write_derivative_table(table_d, kin / "suspension_derivatives_sae_in.csv", force=force, axes="SAE",
+                           length_unit="in")
+    lines += ["Suspension derivatives at design (Maalej's Tables 6.1/6.2 form; SI, ISO axes; camber and steer are "
+              "rotations about +x and +z). Contact points stay on the ground while the body moves about the CG:", "",
+              "| derivative | unit | " + " | ".join(table_d.wheels) + " |", "|---|---|" + "---|" * len(table_d.wheels)]
+    for name, unit, vals in table_d.rows():
+        lines.append(f"| {name} | {unit or '-'} | " + " | ".join(f"{vals[w]:.5g}" for w in table_d.wheels) + " |")
+    cg = g.cg
+    from camber.symbolic.kinematics.closure import design_contact_point
+    yaw_err = max(abs(table_d.get("x", "yaw", c.label) + (design_contact_point(c)[1] - cg[1])) for c in g.corners)
+    lines += ["", f"Check: the yaw column equals (-y, x, 1, 0) of each contact point relative to the CG to "
+              f"{yaw_err:.1e} m/rad (a rigid rotation of the whole corner). Files: `kinematics/suspension_derivatives.csv`, "
+              "`kinematics/suspension_derivatives_sae_in.csv` (SAE axes, inches, as in the thesis).", ""]
+
+    # Maalej's own 2-D example: our general solver against his closed form (Eq. 3.28, 3.35, 3.40)
+    from camber.symbolic.kinematics import maalej
+    two_d = KinematicSuspension("maalej_2d")
+    t2 = suspension_derivatives(two_d)
+    pts = two_d.geometry.axles["front"].left.points
+    inch = 0.0254
+    from camber.symbolic.kinematics.closure import design_contact_point
+    corner = two_d.geometry.axles["front"].left
+    cg2 = two_d.geometry.require_cg("the 2-D check")
+    yz = {k: ((v[1] - cg2[1]) / inch, (v[2] - cg2[2]) / inch) for k, v in pts.items()}
+    c = design_contact_point(corner)
+    yz["contact"] = ((c[1] - cg2[1]) / inch, (c[2] - cg2[2]) / inch)
+    lines += ["Maalej's 2-D SLA test geometry (digest §5.8, `maalej_2d.toml`): camber's implicit-function "
+              "derivatives of the general closure against Maalej's closed forms (Eqs. 3.28, 3.35, 3.40):", "",
+              "| derivative | camber (general solver) | Maalej closed form | digest §5.8 |", "|---|---|---|---|"]
+    closed = _maalej_2d(maalej, yz)
+    worst, same_sign = 0.0, True
+    for name, (q, m, scale), key, digest in (
+            ("dy/dbounce [in/in]", ("y", "bounce", 1.0), "dy_dz", -0.051042),
+            ("dy/droll [in/rad]", ("y", "roll", 1 / inch), "dy_droll", 18.621875),
+            ("dcamber/dbounce [rad/in]", ("camber", "bounce", inch), "dcamber_dz", 0.002083),
+            ("dcamber/droll [-]", ("camber", "roll", 1.0), "dcamber_droll", 1.056250),
+            ("dspring/dbounce [in/in]", ("spring", "bounce", 1.0), "dL_dz", 0.592387),
+            ("dspring/droll [in/rad]", ("spring", "roll", 1 / inch), "dL_droll", 15.994448)):
+        ours = t2.get(q, m, "FL") * scale
+        ref = closed[key]
+        worst = max(worst, abs(ours - ref))
+        same_sign &= np.sign(ours) == np.sign(ref) == np.sign(digest)
+        lines.append(f"| {name} | {ours:+.6f} | {ref:+.6f} | {digest:+.6f} |")
+    lines += ["", f"The general solver and the closed forms agree to {worst:.1e}"
+              + (", signs included (the digest's numbers are z-up with y outboard: ISO axes for a left wheel)."
+                 if same_sign else "; some signs differ (see `camber/data/geometry/README.md`)."), ""]
+    lines += [f"Kinematics section: {time.perf_counter() - t0:.1f} s (symbolic closure, CasADi Newton sweeps, "
+              "implicit-function derivatives).", ""]
+    return lines
+
+
+def _maalej_2d(maalej, yz: dict) -> dict:
+    """Maalej's closed-form 2-D derivatives (Eqs. 3.28, 3.35, 3.40) for the planar geometry (inches, CG origin)."""
+    A, B = yz["upper_inner"], yz["upper_outer"]
+    D, C = yz["lower_inner"], yz["lower_outer"]
+    O, E, F = yz["contact"], yz["spring_lower"], yz["spring_upper"]
+    values = dict(maalej.sla_2d_vectorial(A, B, C, D, O))
+    values.update(maalej.sla_2d_spring(A, B, C, D, O, E, F))
+    return {k: float(v) for k, v in values.items() if not hasattr(v, "shape")}
+
+
 def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = print) -> Path:
     """Run the demo into directory ``out``; return the path of the report."""
     out = Path(out)
@@ -196,7 +325,7 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
     lines = ["# camber demo", ""]
 
     # 1. derive -------------------------------------------------------------------------------
-    progress("1/7 deriving the quarter car (Lagrange and Newton-Euler)")
+    progress("1/8 deriving the quarter car (Lagrange and Newton-Euler)")
     t0 = time.perf_counter()
     qc = model("quarter_car")
     t_derive = time.perf_counter() - t0
@@ -218,7 +347,7 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
               f"Operations: {counts}. LaTeX: `quarter_car_equations.tex`.", ""]
 
     # 2. compile and linearise -------------------------------------------------------------------
-    progress("2/7 compiling (CasADi) and linearising about static equilibrium")
+    progress("2/8 compiling (CasADi) and linearising about static equilibrium")
     t0 = time.perf_counter()
     cm, hit = compiled("quarter_car")
     t_compile = time.perf_counter() - t0
@@ -244,7 +373,7 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
               f"{modes[1][2]:.3f} | undamped (c_s = 0) {f_undamped[1]:.3f} Hz; digest §1.8: 11.75 Hz, 0.45 |", ""]
 
     # 3. simulate ------------------------------------------------------------------------------
-    progress("3/7 simulating a bump at 10 m/s and an ISO 8608 class C road at 20 m/s")
+    progress("3/8 simulating a bump at 10 m/s and an ISO 8608 class C road at 20 m/s")
     inputs, T = maneuver_inputs(cm, "bump", 10.0)
     t = np.linspace(0, T, int(T / 1e-3) + 1)
     t0 = time.perf_counter()
@@ -274,7 +403,7 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
               "![random road](quarter_car_random_road.png)", ""]
 
     # 4. half car ------------------------------------------------------------------------------
-    progress("4/7 half car over the same bump")
+    progress("4/8 half car over the same bump")
     hc, _ = compiled("half_car")
     inputs, T = maneuver_inputs(hc, "bump", 10.0)
     t = np.linspace(0, T, int(T / 1e-3) + 1)
@@ -290,16 +419,20 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
               "![half car](half_car_bump.png)", ""]
 
     # 5. tyres ---------------------------------------------------------------------------------
-    progress(f"5/7 tyres: {DEMO_TIR} (Magic Formula) and Maalej's {DEMO_CLASSIC} (Table 3.3)")
+    progress(f"5/8 tyres: {DEMO_TIR} (Magic Formula) and Maalej's {DEMO_CLASSIC} (Table 3.3)")
     lines += _tyre_section(out, force)
 
     # 6. fitting --------------------------------------------------------------------------------
-    progress("6/7 fitting: MF 6.1 to synthetic rig data; Pacejka 1987 and the polynomial to Maalej's data")
+    progress("6/8 fitting: MF 6.1 to synthetic rig data; Pacejka 1987 and the polynomial to Maalej's data")
     lines += _fit_section(out, force, progress)
 
     # 7. C export -------------------------------------------------------------------------------
-    progress("7/7 C export: the quarter car built with make and run natively")
+    progress("7/8 C export: the quarter car built with make and run natively")
     lines += _export_section(out, force, cm)
+
+    # 8. suspension kinematics -----------------------------------------------------------------
+    progress(f"8/8 suspension kinematics of the bundled '{DEMO_GEOMETRY}' geometry and its suspension derivatives")
+    lines += _kinematics_section(out, force)
     lines += [f"Total demo time {time.perf_counter() - t_start:.1f} s.", ""]
     report = out / "report.md"
     with atomic_write(report, force=force) as fh:

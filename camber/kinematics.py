@@ -17,7 +17,7 @@ theorem.  Conventions (ISO 8855; angles in rad and lengths in m in the API, mm a
   freedom, projected on the front view (``ic_y``, ``ic_z``) and the side view (``svic_x``,
   ``svic_z``); ``nan`` when at infinity.  ``roll_centre_height`` is where the two front-view
   lines (contact point to instant centre) of an axle cross, above the ground.
-* Anti-dive / anti-lift / anti-squat (%): ``100 tan(theta) L / h * share``, tan(theta) the slope
+* Anti-dive / anti-lift / anti-squat: ``tan(theta) L / h * share`` (a fraction; CSV and plots in %), tan(theta) the slope
   of the side-view line from the contact point (braking, outboard brakes) or the wheel centre
   (traction, inboard drive) to the side-view instant centre, L the wheelbase, h the CG height,
   share the axle's share of brake or drive force ([vehicle] in the geometry file).
@@ -42,13 +42,14 @@ from camber.symbolic.kinematics.geometry import CornerGeometry, VehicleGeometry,
 
 __all__ = ["KinematicSuspension", "KinematicsCurves", "parallel_travel", "opposite_travel", "steer_sweep",
            "suspension_derivatives", "ANALYSES", "load_geometry", "write_derivative_table",
-           "read_derivative_table", "bundled_geometry", "bundled_geometries"]
+           "read_derivative_table", "bundled_geometry", "bundled_geometries",
+           "maalej_derivative_table", "fit_derivatives"]
 
 ANALYSES = ("parallel-travel", "opposite-travel", "steer", "derivatives")
 
 #: CSV / plot units of each column family (SI factor to the display unit).
 _DISPLAY = {"m": ("mm", 1e3), "rad": ("deg", 180 / math.pi), "rad/m": ("deg/m", 180 / math.pi),
-            "": ("", 1.0), "%": ("pct", 1.0), "N/m": ("N/mm", 1e-3)}
+            "": ("", 1.0), "%": ("pct", 100.0), "N/m": ("N/mm", 1e-3)}
 _IP = POSE_PARAMETERS.index
 
 
@@ -114,8 +115,8 @@ class KinematicsCurves:
         Quantities per point, SI; per-wheel names end in ``_FL`` etc.
     units : dict of str to str
         SI unit of each column (``"m"``, ``"rad"``, ``"rad/m"``, ``""``, ``"%"``, ``"N/m"``).
-    summary : dict of str to float
-        Design-position values (SI) worth quoting.
+    design_index : int
+        Index of the design position (zero travel / roll / rack) in the sweep.
     """
 
     analysis: str
@@ -123,8 +124,14 @@ class KinematicsCurves:
     x: str
     columns: dict[str, np.ndarray]
     units: dict[str, str]
-    summary: dict[str, float] = field(default_factory=dict)
+    design_index: int = 0
     source: str = ""
+
+    @property
+    def summary(self) -> dict[str, float]:
+        """Every finite column at the design position (zero travel / roll / rack), SI."""
+        i = self.design_index
+        return {k: float(v[i]) for k, v in self.columns.items() if np.isfinite(v[i])}
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name not in self.columns:
@@ -257,8 +264,8 @@ def _corner_quantities(cc: CompiledCorner, Q: np.ndarray, P: np.ndarray) -> dict
             res[f"{end}_motion_ratio"] = -d[f"{end}_length"][:, dtr]
     if corner.spring_rate is not None:
         mr = res["spring_motion_ratio"]
-        force = corner.spring_preload + corner.spring_rate * (res["spring_length"][_design_index(P)] - res["spring_length"])
-        dmr = np.gradient(mr, res["travel"]) if len(mr) > 2 else np.zeros_like(mr)
+        force = corner.spring_preload + corner.spring_rate * (cc.design_output("spring_length") - res["spring_length"])
+        dmr = -cc.second_derivatives("rig", Q, P, "travel")["spring_length"]
         res["wheel_rate"] = corner.spring_rate * mr ** 2 + force * dmr
     return res
 
@@ -281,15 +288,23 @@ _REPORTED = ("travel", "camber", "toe", "steer", "camber_gain", "bump_steer", "c
 
 
 def _roll_centre(left: dict, right: dict) -> tuple[np.ndarray, np.ndarray]:
-    """Crossing of the two front-view lines through the contact points, perpendicular to their velocities."""
+    """Crossing of the two front-view lines through the contact points, perpendicular to their velocities.
+
+    Where the two lines coincide (e.g. parallel equal arms at design: both lie along the ground),
+    the crossing is taken on the centre plane between the wheels.  Returns (lateral position,
+    height above the mean contact height).
+    """
     yl, zl, yr, zr = left["contact_y"], left["contact_z"], right["contact_y"], right["contact_z"]
     # line i: through (y_i, z_i) with direction (-vz, vy)
     dl = np.vstack([-left["_vC_z"], left["_vC_y"]])
     dr = np.vstack([-right["_vC_z"], right["_vC_y"]])
     den = dl[0] * dr[1] - dl[1] * dr[0]
+    scale = np.hypot(*dl) * np.hypot(*dr)
+    crossing = np.abs(den) > 1e-12 * scale
+    y_mid = 0.5 * (yl + yr)
     with np.errstate(divide="ignore", invalid="ignore"):
-        s = ((yr - yl) * dr[1] - (zr - zl) * dr[0]) / den
-    y = yl + s * dl[0]
+        s = np.where(crossing, ((yr - yl) * dr[1] - (zr - zl) * dr[0]) / den, (y_mid - yl) / dl[0])
+    y = np.where(crossing, yl + s * dl[0], y_mid)
     z = zl + s * dl[1]
     ground = 0.5 * (zl + zr)
     return y, z - ground
@@ -308,10 +323,10 @@ def _anti(geometry: VehicleGeometry, axle: str, res: dict, cc: CompiledCorner) -
     out = {}
     if g.brake_front_fraction is not None:
         share = g.brake_front_fraction if axle == "front" else 1 - g.brake_front_fraction
-        out["anti_dive" if axle == "front" else "anti_lift_braking"] = 100 * sx * res["_tan_brake"] * L / h * share
+        out["anti_dive" if axle == "front" else "anti_lift_braking"] = sx * res["_tan_brake"] * L / h * share
     if g.drive_front_fraction is not None:
         share = g.drive_front_fraction if axle == "front" else 1 - g.drive_front_fraction
-        out["anti_lift_traction" if axle == "front" else "anti_squat"] = 100 * sx * res["_tan_drive"] * L / h * share
+        out["anti_lift_traction" if axle == "front" else "anti_squat"] = sx * res["_tan_drive"] * L / h * share
     return out
 
 
@@ -335,11 +350,8 @@ def _assemble(suspension: KinematicSuspension, analysis: str, axle: str, P_left:
     rc_y, rc_h = _roll_centre(rl, rr)
     cols["roll_centre_height"], cols["roll_centre_y"] = rc_h, rc_y
     units["roll_centre_height"] = units["roll_centre_y"] = "m"
-    curves = KinematicsCurves(analysis=analysis, axle=axle, x=x, columns=cols, units=units,
-                              source=f"{g.label} ({g.source})")
-    i0 = _design_index(P_left)
-    curves.summary = {k: float(v[i0]) for k, v in cols.items() if np.isfinite(v[i0])}
-    return curves
+    return KinematicsCurves(analysis=analysis, axle=axle, x=x, columns=cols, units=units,
+                            design_index=_design_index(P_left), source=f"{g.label} ({g.source})")
 
 
 def _sweep(values, default: tuple[float, float], n: int, what: str) -> np.ndarray:
@@ -413,8 +425,9 @@ def steer_sweep(geometry, axle: str = "front", rack: tuple[float, float] | None 
 
     ``rack`` (m) moves the steering rack to the left (+y); default (-0.06, 0.06).  Adds
     ``steer_ratio_XX`` (rad of steer per m of rack) and, with both axles in the file,
-    ``ackermann`` (%): 100 (d_inner - d_outer) / (d_inner - d_outer,Ackermann) with
-    cot d_outer,Ackermann - cot d_inner = track / wheelbase.
+    ``ackermann`` (a fraction, 1 = ideal): (d_inner - d_outer) / (d_inner - d_outer,Ackermann) with
+    cot d_outer,Ackermann - cot d_inner = track / wheelbase, the steer angles measured from their
+    straight-ahead values (static toe removed).
     """
     s = _suspension(geometry)
     cl, cr = s.axle_corners(axle)
@@ -429,13 +442,15 @@ def steer_sweep(geometry, axle: str = "front", rack: tuple[float, float] | None 
         curves.units[f"steer_ratio_{cc.label}"] = "rad/m"
     g = s.geometry
     if {"front", "rear"} <= set(g.axles) and axle == "front":
-        dl, dr = curves.columns[f"steer_{cl.label}"], curves.columns[f"steer_{cr.label}"]
+        i0 = curves.design_index                # steer angles from straight ahead (static toe removed)
+        dl = curves.columns[f"steer_{cl.label}"] - curves.columns[f"steer_{cl.label}"][i0]
+        dr = curves.columns[f"steer_{cr.label}"] - curves.columns[f"steer_{cr.label}"][i0]
         inner = np.where(dl > 0, dl, -dr)       # left turn: the left wheel is inside
         outer = np.where(dl > 0, dr, -dl)
         ratio = g.track(axle) / g.wheelbase
         with np.errstate(divide="ignore", invalid="ignore"):
             ideal = np.arctan(1.0 / (1.0 / np.tan(inner) + ratio))
-            ack = 100 * (inner - outer) / (inner - ideal)
+            ack = (inner - outer) / (inner - ideal)
         curves.columns["ackermann"] = np.where(np.abs(inner) > math.radians(1.0), ack, np.nan)
         curves.units["ackermann"] = "%"
     return curves
@@ -557,3 +572,72 @@ def read_derivative_table(path: str | Path) -> SuspensionDerivatives:
                 raise CamberError(f"{path.name}:{line}: {w} value {cell!r} is not a number") from None
         table_rows.append((cells[0], cells[1], vals))
     return SuspensionDerivatives.from_rows(table_rows, source=path.name, axes=axes)
+
+
+_MAALEJ_TABLES = {"6.1": "table_6_1_derivatives_2d.csv", "6.2": "table_6_2_derivatives_3d.csv",
+                  "6.4": "table_6_4_spmd_camry.csv"}
+
+
+def maalej_derivative_table(table: str) -> SuspensionDerivatives:
+    """Maalej's published suspension derivatives (Tables 6.1, 6.2, 6.4) in SI and ISO 8855 axes.
+
+    Parameters
+    ----------
+    table : {"6.1", "6.2", "6.4"}
+        2-D SLA, 3-D SLA (both computed in the thesis), or the SPMD measurement of a 1983 Toyota
+        Camry front suspension.  Provenance and the wheel-order inference are in
+        ``camber/data/maalej1988/README.md``.
+    """
+    if table not in _MAALEJ_TABLES:
+        raise one_of("Maalej table", table, _MAALEJ_TABLES, sort=False)
+    return read_derivative_table(Path(__file__).parent / "data" / "maalej1988" / _MAALEJ_TABLES[table])
+
+
+def fit_derivatives(data, mode: str, degree: int = 2, source: str = "") -> SuspensionDerivatives:
+    """Suspension derivatives from a measured quasi-static sweep (an SPMD/K&C bounce or roll test).
+
+    Maalej (§6.5) computes the derivatives "by statistical analysis" of SPMD test data.  Each
+    measured quantity is fitted by least squares with a polynomial of ``degree`` in the mode
+    variable, and the derivative is the polynomial's slope at the design point (mode = 0, or the
+    middle of the data if 0 is outside it).
+
+    Parameters
+    ----------
+    data : mapping of str to array
+        SI columns (e.g. from :func:`camber.io.table.read_table`): the mode variable, named
+        ``bounce`` (m) or ``roll``/``pitch``/``yaw`` (rad), and any of ``x_FL``, ``y_FL``,
+        ``z_FL``, ``camber_FL``, ``steer_FL``, ``spring_FL``, ``damper_FL`` (m or rad, ISO 8855;
+        camber and steer as rotations about +x and +z) for the wheels measured.
+    mode : {"bounce", "roll", "pitch", "yaw"}
+    degree : int
+        Polynomial degree (1 = straight line).
+    source : str
+        Provenance for the table.
+
+    Returns
+    -------
+    SuspensionDerivatives
+        One column of the table (the given mode) for each wheel present.
+    """
+    from camber.symbolic.kinematics.derivatives import QUANTITIES
+    from camber.symbolic.kinematics.geometry import WHEELS
+    if mode not in MODES:
+        raise one_of("mode", mode, MODES, context=source, sort=False)
+    if mode not in data:
+        raise CamberError(f"{source or 'data'}: no '{mode}' column (the mode variable, SI)")
+    x = np.asarray(data[mode], dtype=float)
+    if x.size < degree + 2:
+        raise CamberError(f"{source or 'data'}: {x.size} points cannot determine a degree-{degree} fit with a residual")
+    x0 = 0.0 if x.min() <= 0.0 <= x.max() else 0.5 * (x.min() + x.max())
+    values: dict[str, dict] = {}
+    for name, column in data.items():
+        q, _, wheel = name.rpartition("_")
+        if q in QUANTITIES and wheel in WHEELS:
+            y = np.asarray(column, dtype=float)
+            V = np.vander(x - x0, degree + 1, increasing=True)
+            coef, *_ = np.linalg.lstsq(V, y, rcond=None)
+            values.setdefault(wheel, {})[(q, mode)] = float(coef[1])
+    if not values:
+        raise CamberError(f"{source or 'data'}: no measured columns; expected e.g. camber_FL, y_FL, steer_FL")
+    return SuspensionDerivatives(values, source=source or f"fitted to a {mode} sweep",
+                                 operating_point={mode: x0})

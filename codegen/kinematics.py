@@ -98,6 +98,37 @@ class CompiledCorner:
             out[m] = casadi.Function(f"{self.label}_d_{m}", [q, p, hp], [dq, dh])
         return out
 
+    @cached_property
+    def _second_derivative_functions(self) -> dict[tuple[str, int], casadi.Function]:
+        return {}
+
+    def second_derivatives(self, mode: str, Q: np.ndarray, P: np.ndarray, parameter: str,
+                           hp: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """d^2(output)/d(parameter)^2 along the solution, by differentiating the implicit derivative again.
+
+        With z = dq/dp_i (from the implicit-function theorem), the total derivative of
+        g(q, p) = dh/dp_i(q, p) along the solution is dg/dq z + dg/dp_i.
+        """
+        i = POSE_PARAMETERS.index(parameter)
+        key = (mode, i)
+        fns = self._second_derivative_functions
+        if key not in fns:
+            q, p, hp_ = self._q, self._p, self._hp
+            g = self._g[mode]
+            dq = -casadi.solve(casadi.jacobian(g, q), casadi.jacobian(g, p[i]))
+            dh = casadi.mtimes(casadi.jacobian(self._h, q), dq) + casadi.jacobian(self._h, p[i])
+            d2h = casadi.mtimes(casadi.jacobian(dh, q), dq) + casadi.jacobian(dh, p[i])
+            fns[key] = casadi.Function(f"{self.label}_d2_{mode}_{parameter}", [q, p, hp_], [d2h])
+        hp = self.hp if hp is None else hp
+        n = Q.shape[1]
+        D2 = np.array(fns[key].map(n)(Q, P, hp)).reshape(-1, n)
+        return dict(zip(self.output_names, D2))
+
+    def design_output(self, name: str) -> float:
+        """One output at the design position (all parameters zero)."""
+        z = np.zeros((len(POSE_PARAMETERS), 1))
+        return float(self.outputs(np.zeros((self.nq, 1)), z)[name][0])
+
     # ------------------------------------------------------------------------------- checks
     def check_design(self) -> None:
         """Refuse a design position whose closure Jacobian is singular, naming the constraints."""

@@ -4,7 +4,8 @@ A column named ``alpha_deg`` holds ``alpha`` in degrees, ``Fz_lbf`` holds ``Fz``
 ``p_psi`` pressure in psi, ``vx_kmh`` speed in km/h; a bare name (``alpha``, ``Fz``) is SI.
 The suffix is the text after the last underscore when it names a unit (see
 :mod:`camber.symbolic.units`; ``kmh`` is accepted for km/h and ``pct`` for percent, e.g.
-``kappa_pct``); otherwise the whole header is the
+``kappa_pct``; a compound unit is written with ``_per_``: ``rate_N_per_mm``, ``camber_gain_deg_per_m``);
+otherwise the whole header is the
 name (``z_road`` is the SI column ``z_road``).  Lines starting with ``#`` are comments.  Rows with
 a missing or non-numeric value are reported by count and first line numbers and left out, never
 silently used.
@@ -30,7 +31,12 @@ _ALIASES = {"kmh": "km/h", "kph": "km/h", "ms": "m/s", "mps": "m/s", "Nm": "N*m"
 
 
 def split_unit(header: str) -> tuple[str, str | None]:
-    """``'alpha_deg'`` -> ``('alpha', 'deg')``; ``'Fz'`` -> ``('Fz', None)``."""
+    """``'alpha_deg'`` -> ``('alpha', 'deg')``; ``'rate_N_per_mm'`` -> ``('rate', 'N/mm')``; ``'Fz'`` -> ``('Fz', None)``."""
+    head, sep, den = header.strip().rpartition("_per_")
+    if sep and den in known_units():
+        name, sep2, num = head.rpartition("_")
+        if sep2 and name and num in known_units():
+            return name, f"{num}/{den}"
     name, sep, suffix = header.strip().rpartition("_")
     if sep and name:
         unit = _ALIASES.get(suffix, suffix)

@@ -125,6 +125,15 @@ class SuspensionDerivatives:
                     out.append((f"d{q}/d{m}", derivative_unit(q, m), vals))
         return out
 
+    def merged(self, other: SuspensionDerivatives) -> SuspensionDerivatives:
+        """This table with ``other``'s entries added (e.g. a bounce test and a roll test); ``other`` wins on overlap."""
+        values = {w: dict(e) for w, e in self.values.items()}
+        for w, e in other.values.items():
+            values.setdefault(w, {}).update(e)
+        source = " + ".join(s for s in (self.source, other.source) if s)
+        return SuspensionDerivatives(values, source=source, operating_point={**self.operating_point, **other.operating_point},
+                                     track=self.track or other.track, wheelbase=self.wheelbase or other.wheelbase)
+
     # ------------------------------------------------------------------- SAE / Maalej form
     def to_sae(self, length_unit: str = "in") -> dict[str, dict[tuple[str, str], float]]:
         """The values in SAE J670 axes (y right, z down) with lengths in ``length_unit``.

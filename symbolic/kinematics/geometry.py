@@ -175,10 +175,12 @@ class VehicleGeometry:
     brake_front_fraction: float | None
     drive_front_fraction: float | None
     axles: dict[str, AxleGeometry] = field(default_factory=dict)
+    origin: str = ""
 
     @property
     def label(self) -> str:
-        return self.path.name if self.path else self.name
+        """How messages name the geometry: the file name (or the name it was read under)."""
+        return self.origin or (self.path.name if self.path else self.name)
 
     @property
     def corners(self) -> list[CornerGeometry]:
@@ -284,7 +286,7 @@ def geometry_from_dict(data: Mapping[str, Any], name: str = "geometry", path: Pa
         raise CamberError(f"{label}: no axle; add a [front] or [rear] table")
     return VehicleGeometry(name=str(meta.get("name", name)), source=source.strip(), path=path, cg=cg,
                            brake_front_fraction=fractions["brake_front_fraction"],
-                           drive_front_fraction=fractions["drive_front_fraction"], axles=axles)
+                           drive_front_fraction=fractions["drive_front_fraction"], axles=axles, origin=label)
 
 
 def _axle(table: Any, axle: str, scale: float, label: str) -> AxleGeometry:

@@ -11,7 +11,8 @@ def test_demo_writes_report_with_figures(tmp_path, capsys):
     report = (out / "report.md").read_text()
     for fig in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report):
         assert (out / fig).read_bytes()[:4] == b"\x89PNG"
-    assert len(re.findall(r"!\[", report)) == 9          # 3 vehicle, 4 MF tyre, 1 classic tyre, 1 fit figure
+    # 3 vehicle, 4 MF tyre, 1 classic tyre, 1 fit figure, 5 kinematics
+    assert len(re.findall(r"!\[", report)) == 14
     # Maalej Table 3.3 curves: every computed value equals the digest's recomputed one in brackets
     pairs = re.findall(r"(-?\d+) \[(-?\d+)\]", report)
     assert len(pairs) == 12 and all(a == b for a, b in pairs)
@@ -29,6 +30,15 @@ def test_demo_writes_report_with_figures(tmp_path, capsys):
     assert row and row.group(1) == row.group(2) == "15.778"
     body = re.search(r"body mode: .*? \| ([\d.]+) /", report)
     assert body and abs(float(body.group(1)) - 1.39) < 0.005        # digest §1.8, k_s = 25 kN/m
+    # kinematics: Maalej's 2-D closed forms equal the general solver, the yaw column is a rigid rotation,
+    # the derivative table has all 4 wheels and the design values are in the report
+    agree = re.search(r"The general solver and the closed forms agree to ([\d.e+-]+), signs included", report)
+    assert agree and float(agree.group(1)) < 1e-9
+    yaw = re.search(r"contact point relative to the CG to ([\d.e+-]+) m/rad", report)
+    assert yaw and float(yaw.group(1)) < 1e-12
+    assert re.search(r"\| dcamber/droll \| - \| [\d.]+ \| [\d.]+ \| [\d.]+ \| [\d.]+ \|", report)
+    assert re.search(r"\| roll-centre height \[mm\] \| [\d.]+ \| [\d.]+ \|", report)
+    assert (out / "kinematics" / "suspension_derivatives_sae_in.csv").exists()
     # second run refuses to overwrite, --force allows it
     assert main(["demo", "--out", str(out)]) == 2
     assert "exists" in capsys.readouterr().err
