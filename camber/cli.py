@@ -240,9 +240,15 @@ def _mm_range(values, option: str) -> tuple[float, float] | None:
     return lo / 1e3, hi / 1e3
 
 
+def _kin_display(unit: str) -> tuple[str, float]:
+    from camber.kinematics import _DISPLAY
+    return _DISPLAY[unit]
+
+
 def cmd_kinematics(args) -> int:
-    from camber.kinematics import (ANALYSES, KinematicSuspension, bundled_geometry, load_geometry, opposite_travel,
-                                   parallel_travel, steer_sweep, suspension_derivatives, write_derivative_table)
+    from camber.kinematics import (ANALYSES, KinematicSuspension, bundled_geometry, hardpoint_sensitivity,
+                                   load_geometry, opposite_travel, parallel_travel, steer_sweep, suspension_derivatives,
+                                   write_derivative_table)
     from camber.kinematics_plots import (derivative_table_text, figure_files, plot_curves, plot_derivative_table,
                                          summary_table)
     from camber.symbolic.errors import one_of
@@ -257,8 +263,15 @@ def cmd_kinematics(args) -> int:
         raise CamberError(f"--travel applies to --analysis parallel-travel and opposite-travel, not {analysis}")
     if rack is not None and analysis != "steer":
         raise CamberError(f"--rack applies to --analysis steer, not {analysis}")
-    if args.points is not None and analysis == "derivatives":
-        raise CamberError("--points applies to the sweeps (parallel-travel, opposite-travel, steer), not derivatives")
+    if args.points is not None and analysis in ("derivatives", "sensitivity"):
+        raise CamberError(f"--points applies to the sweeps (parallel-travel, opposite-travel, steer), not {analysis}")
+    for opt in ("bounce", "roll", "pitch"):
+        if getattr(args, opt) is not None and analysis != "derivatives":
+            raise CamberError(f"--{opt} applies to --analysis derivatives, not {analysis}")
+        if getattr(args, opt) is not None and not math.isfinite(getattr(args, opt)):
+            raise CamberError(f"--{opt} must be a finite number")
+    if args.at is not None and (analysis != "sensitivity" or not math.isfinite(args.at)):
+        raise CamberError(f"--at applies to --analysis sensitivity (a finite wheel travel in mm), not {analysis}")
     if args.points is not None and args.points < 3:
         raise CamberError(f"--points {args.points}: at least 3 points are needed")
     if args.axle is not None and args.axle not in ("front", "rear"):
@@ -278,6 +291,8 @@ def cmd_kinematics(args) -> int:
     if analysis == "derivatives":
         geometry.require_cg("the suspension derivatives (the body modes turn about it)")
         names = ["suspension_derivatives.csv", "suspension_derivatives_sae_in.csv", "suspension_derivatives.png"]
+    elif analysis == "sensitivity":
+        names = [f"sensitivity_{a}.csv" for a in axles]
     else:
         names = [n for a in axles for n in [f"{analysis}_{a}.csv"] + figure_files(analysis, a)]
     out = Path(args.out)
@@ -291,8 +306,27 @@ def cmd_kinematics(args) -> int:
         _progress(f"{label}: compiling the kinematics of {', '.join(wheels)} ({a} axle)")
         suspension.axle_corners(a)
     t0 = time.perf_counter()
+    if analysis == "sensitivity":
+        at = (args.at or 0.0) * 1e-3
+        results = [hardpoint_sensitivity(suspension, a, travel=at) for a in axles]
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            written = [r.to_csv(out / f"sensitivity_{a}.csv", force=args.force) for r, a in zip(results, axles)]
+        except OSError as exc:
+            raise CamberError(f"{exc.filename or out}: cannot write: {exc.strerror}") from None
+        for r in results:
+            print(f"hardpoint sensitivity of {r.corner} at travel {at * 1e3:+g} mm ({r.source}); largest effects, "
+                  f"per mm of hardpoint motion:")
+            for q in r.values:
+                unit, k = _kin_display(r.units[q])
+                top = ", ".join(f"{c} {v * k * 1e-3:+.4g}" for c, v in r.largest(q, 3))
+                print(f"  {q:20s} [{unit or '-'}/mm]  {top}")
+        print(f"wrote {', '.join(str(p) for p in written)}")
+        return 0
     if analysis == "derivatives":
-        table = suspension_derivatives(suspension)
+        op = {"bounce": (args.bounce or 0.0) * 1e-3, "roll": math.radians(args.roll or 0.0),
+              "pitch": math.radians(args.pitch or 0.0)}
+        table = suspension_derivatives(suspension, **op)
         if args.axle:
             keep = {c.label for c in geometry.axle(args.axle).corners}
             table = SuspensionDerivatives({w: e for w, e in table.values.items() if w in keep}, source=table.source,
@@ -426,7 +460,8 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("kinematics", help="suspension kinematics of a geometry file: sweeps or derivatives; CSV, PNG")
     s.add_argument("geometry", help="geometry TOML file, or the name of a bundled one")
     s.add_argument("--analysis", required=True,
-                   help="parallel-travel, opposite-travel, steer or derivatives (Maalej's suspension derivatives)")
+                   help="parallel-travel, opposite-travel, steer, derivatives (Maalej's suspension derivatives) "
+                        "or sensitivity (of camber gain, bump steer, ... to every hardpoint)")
     s.add_argument("--out", required=True, help="output directory")
     s.add_argument("--axle", help="front or rear (default: every axle in the file; steer: every steered axle)")
     s.add_argument("--travel", nargs=2, metavar=("MIN", "MAX"),
@@ -434,6 +469,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--rack", nargs=2, metavar=("MIN", "MAX"), help="rack travel range [mm], to the left positive "
                    "(default -60 60)")
     s.add_argument("--points", type=int, help="points along the sweep (default 41)")
+    s.add_argument("--bounce", type=float, help="derivatives: body heave from design [mm], up positive (default 0)")
+    s.add_argument("--roll", type=float, help="derivatives: body roll [deg], left side up positive (default 0)")
+    s.add_argument("--pitch", type=float, help="derivatives: body pitch [deg], nose down positive (default 0)")
+    s.add_argument("--at", type=float, metavar="MM",
+                   help="sensitivity: wheel travel [mm] at which to differentiate (default 0, design)")
     s.add_argument("--force", action="store_true", help="overwrite existing output")
     s.set_defaults(func=cmd_kinematics)
 

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from camber.codegen.files import atomic_write, check_writable
-from camber.codegen.kinematics import CompiledCorner
+from camber.codegen.kinematics import CompiledCorner, compile_corner
 from camber.symbolic.errors import CamberError, one_of
 from camber.symbolic.kinematics.closure import POSE_PARAMETERS, KinematicCorner, design_contact_point
 from camber.symbolic.kinematics.derivatives import MODES, SuspensionDerivatives, derivative_unit
@@ -43,9 +43,9 @@ from camber.symbolic.kinematics.geometry import CornerGeometry, VehicleGeometry,
 __all__ = ["KinematicSuspension", "KinematicsCurves", "parallel_travel", "opposite_travel", "steer_sweep",
            "suspension_derivatives", "ANALYSES", "load_geometry", "write_derivative_table",
            "read_derivative_table", "bundled_geometry", "bundled_geometries",
-           "maalej_derivative_table", "fit_derivatives"]
+           "maalej_derivative_table", "fit_derivatives", "hardpoint_sensitivity", "HardpointSensitivity"]
 
-ANALYSES = ("parallel-travel", "opposite-travel", "steer", "derivatives")
+ANALYSES = ("parallel-travel", "opposite-travel", "steer", "derivatives", "sensitivity")
 
 #: CSV / plot units of each column family (SI factor to the display unit).
 _DISPLAY = {"m": ("mm", 1e3), "rad": ("deg", 180 / math.pi), "rad/m": ("deg/m", 180 / math.pi),
@@ -92,7 +92,7 @@ class KinematicSuspension:
             corners = {c.label: c for c in self.geometry.corners}
             if label not in corners:
                 raise one_of("wheel", label, corners, context=self.geometry.label, sort=False)
-            self._corners[label] = CompiledCorner(KinematicCorner(corners[label], self.geometry.cg))
+            self._corners[label] = compile_corner(corners[label], self.geometry.cg)
         return self._corners[label]
 
     def axle_corners(self, axle: str) -> tuple[CompiledCorner, CompiledCorner]:
@@ -641,3 +641,110 @@ def fit_derivatives(data, mode: str, degree: int = 2, source: str = "") -> Suspe
         raise CamberError(f"{source or 'data'}: no measured columns; expected e.g. camber_FL, y_FL, steer_FL")
     return SuspensionDerivatives(values, source=source or f"fitted to a {mode} sweep",
                                  operating_point={mode: x0})
+
+
+# ------------------------------------------------------------------------- hardpoint sensitivity
+
+#: Quantities of :func:`hardpoint_sensitivity`: output, rate parameter, sign, SI unit.
+_SENSITIVITY = {
+    "camber": ("camber", None, 1.0, "rad"),
+    "toe": ("toe", None, 1.0, "rad"),
+    "half_track": ("contact_y", None, None, "m"),
+    "camber_gain": ("camber", "travel", 1.0, "rad/m"),
+    "bump_steer": ("toe", "travel", 1.0, "rad/m"),
+    "spring_motion_ratio": ("spring_length", "travel", -1.0, ""),
+}
+
+
+@dataclass
+class HardpointSensitivity:
+    """How design quantities change when a hardpoint moves (left corner; the right is its mirror).
+
+    Attributes
+    ----------
+    corner : str
+        ``"FL"`` or ``"RL"``.
+    travel : float
+        Wheel travel (m) the quantities are taken at.
+    coordinates : list of str
+        Hardpoint coordinates (``"tie_rod_outer_z"``), as in the geometry file's left corner.
+    values : dict of str to numpy.ndarray
+        ``values[quantity][i]``: d quantity / d coordinate i, SI (quantity unit per m).
+    units : dict of str to str
+        SI unit of each quantity (divide by m for the sensitivity).
+    """
+
+    corner: str
+    travel: float
+    coordinates: list[str]
+    values: dict[str, np.ndarray]
+    units: dict[str, str]
+    source: str = ""
+
+    def largest(self, quantity: str, n: int = 5) -> list[tuple[str, float]]:
+        """The ``n`` coordinates with the largest effect on ``quantity``: (name, SI sensitivity)."""
+        v = self.values[quantity]
+        order = np.argsort(-np.abs(v))[:n]
+        return [(self.coordinates[i], float(v[i])) for i in order]
+
+    def to_csv(self, path: str | Path, force: bool = False) -> Path:
+        """Write ``coordinate,camber [deg per mm],...``: display units per mm of hardpoint motion."""
+        path = check_writable(path, force)
+        names = list(self.values)
+        heads, factors = [], []
+        for q in names:
+            unit, k = _DISPLAY[self.units[q]]
+            heads.append(f"{q} [{unit or '-'} per mm]")
+            factors.append(k * 1e-3)
+        with atomic_write(path, force=force) as f:
+            f.write(f"# camber kinematics: hardpoint sensitivity of {self.corner} at travel {self.travel * 1e3:+g} mm; "
+                    f"{self.source}\n")
+            f.write("coordinate," + ",".join(heads) + "\n")
+            for i, c in enumerate(self.coordinates):
+                f.write(c + "," + ",".join(f"{self.values[q][i] * k:.8g}" for q, k in zip(names, factors)) + "\n")
+        return path
+
+
+def hardpoint_sensitivity(geometry, axle: str = "front", travel: float = 0.0) -> HardpointSensitivity:
+    """Sensitivity of the kinematic design quantities to every hardpoint coordinate (rig, left corner).
+
+    Derivatives by the implicit-function theorem with the hardpoints as parameters (no finite
+    differences): d quantity / d coordinate = f_q dq/dhp + f_hp, dq/dhp = -G_q^{-1} G_hp, and for
+    rates (camber gain, bump steer, motion ratio) the same applied to d f / d travel.  Moving a
+    hardpoint moves the design position with it (the file's points *are* the design position), so
+    at ``travel = 0`` camber and toe are fixed by the static angles and their sensitivities are 0;
+    at a bump position (``travel = 0.05``) they say which point to move to change the curve.
+
+    Parameters
+    ----------
+    geometry : KinematicSuspension, VehicleGeometry, str or Path
+    axle : {"front", "rear"}
+    travel : float
+        Wheel travel (m, jounce positive) the quantities are evaluated at.
+
+    Returns
+    -------
+    HardpointSensitivity
+        Quantities ``camber``, ``toe`` (rad), ``half_track`` (m, contact point outward),
+        ``camber_gain``, ``bump_steer`` (rad/m), ``spring_motion_ratio`` (when a spring is
+        given), each per metre of hardpoint motion.
+    """
+    s = _suspension(geometry)
+    cl, _ = s.axle_corners(axle)
+    sym = cl.symbolic
+    P = cl.params(travel=travel)
+    Q = cl.solve("rig", P)
+    out_units, values = {}, {}
+    for quantity, (name, rate, sign, unit) in _SENSITIVITY.items():
+        if name not in cl.output_names:
+            continue
+        sens = cl.hardpoint_sensitivities("rig", Q, P, [name], rate)
+        v = sens[f"d{name}/d{rate}" if rate else name][0]
+        values[quantity] = v * (sign if sign is not None else sym.corner.sign)
+        out_units[quantity] = unit
+    point_names = set(sym.corner.points)
+    cols = [i for i, h in enumerate(sym.hardpoints) if h.name.rpartition("_")[0] in point_names]
+    coords = [sym.hardpoints[i].name for i in cols]
+    return HardpointSensitivity(corner=cl.label, travel=travel, coordinates=coords,
+                                values={k: v[cols] for k, v in values.items()}, units=out_units,
+                                source=f"{s.geometry.label} ({s.geometry.source})")

@@ -18,6 +18,7 @@ design position (parallel or dependent links) names the constraints involved.
 
 from __future__ import annotations
 
+import copy
 from functools import cached_property
 
 import casadi
@@ -25,7 +26,7 @@ import numpy as np
 
 from camber.codegen.translate import to_casadi
 from camber.symbolic.errors import CamberError
-from camber.symbolic.kinematics.closure import POSE_PARAMETERS, KinematicCorner
+from camber.symbolic.kinematics.closure import POSE_PARAMETERS, KinematicCorner, geometry_values, structure_key
 
 __all__ = ["CompiledCorner", "compile_corner"]
 
@@ -65,6 +66,9 @@ class CompiledCorner:
         self.residual = {m: casadi.Function(f"{self.label}_g_{m}", [q, p, hp], [self._g[m]]) for m in _MODES}
         self.h = casadi.Function(f"{self.label}_h", [q, p, hp], [h])
         self.nq = nq
+        self._sweeps: dict = {}
+        self._sensitivity_functions: dict = {}
+        self.__dict__["_second_derivative_functions"] = {}
         self.check_design()
 
     # ----------------------------------------------------------------------------- functions
@@ -82,7 +86,7 @@ class CompiledCorner:
 
     def _sweep(self, mode: str, n: int) -> casadi.Function:
         key = (mode, n)
-        cache = self.__dict__.setdefault("_sweeps", {})
+        cache = self._sweeps
         if key not in cache:
             cache[key] = self._steps[mode].mapaccum(f"{self.label}_sweep_{mode}_{n}", n)
         return cache[key]
@@ -123,6 +127,49 @@ class CompiledCorner:
         n = Q.shape[1]
         D2 = np.array(fns[key].map(n)(Q, P, hp)).reshape(-1, n)
         return dict(zip(self.output_names, D2))
+
+    def hardpoint_sensitivities(self, mode: str, Q: np.ndarray, P: np.ndarray, names: list[str],
+                                rate: str | None = None, hp: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Derivatives of outputs (and of their rates) with respect to every geometry value.
+
+        Along the solution q(p, hp) the total derivative of f(q, p, hp) is f_q dq/dhp + f_hp with
+        dq/dhp = -G_q^{-1} G_hp (the implicit-function theorem with the geometry as parameters).
+
+        Parameters
+        ----------
+        names : list of str
+            Outputs (see :attr:`output_names`).
+        rate : str, optional
+            A pose parameter (e.g. ``"travel"``); then ``d<name>/d<rate>`` (e.g. the camber gain)
+            is differentiated too.
+
+        Returns
+        -------
+        dict of str to numpy.ndarray, shape (N, n_hp)
+            Keys ``name`` and, with ``rate``, ``d<name>/d<rate>``; columns follow
+            :attr:`KinematicCorner.hardpoints`.
+        """
+        key = (mode, tuple(names), rate)
+        cache = self._sensitivity_functions
+        idx = [self.output_names.index(n) for n in names]
+        if key not in cache:
+            q, p, hp_ = self._q, self._p, self._hp
+            g = self._g[mode]
+            Gq = casadi.jacobian(g, q)
+            f = casadi.vertcat(*[self._h[i] for i in idx])
+            if rate is not None:
+                j = POSE_PARAMETERS.index(rate)
+                dq = -casadi.solve(Gq, casadi.jacobian(g, p[j]))
+                f = casadi.vertcat(f, casadi.mtimes(casadi.jacobian(f, q), dq) + casadi.jacobian(f, p[j]))
+            dq_dhp = -casadi.solve(Gq, casadi.jacobian(g, hp_))
+            total = casadi.mtimes(casadi.jacobian(f, q), dq_dhp) + casadi.jacobian(f, hp_)
+            cache[key] = casadi.Function(f"{self.label}_sens_{mode}", [q, p, hp_], [total])
+        hp = self.hp if hp is None else hp
+        n = Q.shape[1]
+        nhp = len(self.hp)
+        S = np.array(cache[key].map(n)(Q, P, hp)).reshape(-1, n, nhp).transpose(1, 0, 2)
+        keys = list(names) + ([f"d{nm}/d{rate}" for nm in names] if rate else [])
+        return {k: S[:, i, :] for i, k in enumerate(keys)}
 
     def design_output(self, name: str) -> float:
         """One output at the design position (all parameters zero)."""
@@ -244,6 +291,37 @@ def sp_matrix(exprs):
     return sympy.Matrix(list(exprs))
 
 
-def compile_corner(corner: KinematicCorner) -> CompiledCorner:
-    """Compile a symbolic corner (see :class:`CompiledCorner`)."""
-    return CompiledCorner(corner)
+_TEMPLATES: dict[tuple, CompiledCorner] = {}
+
+
+def compile_corner(corner, cg=None) -> CompiledCorner:
+    """The compiled kinematics of a corner, sharing the CasADi functions of corners with the same structure.
+
+    Parameters
+    ----------
+    corner : CornerGeometry or KinematicCorner
+        A corner's geometry (compiled, or taken from the in-process cache of corners with the same
+        topology, side, points and attachments: the geometry values are a function input), or an
+        already built symbolic corner (always compiled).
+    cg : (float, float, float), optional
+        Centre of the body modes (m).
+    """
+    if isinstance(corner, KinematicCorner):
+        return CompiledCorner(corner)
+    key = structure_key(corner)
+    template = _TEMPLATES.get(key)
+    if template is None:
+        template = _TEMPLATES[key] = CompiledCorner(KinematicCorner(corner, cg))
+    template._steps, template._derivative_functions          # build once, shared by every clone
+    values = geometry_values(corner, cg)
+    names = [s.name for s in template.symbolic.hardpoints]
+    if list(values) != names:                       # cannot happen for equal keys; rebuild to be safe
+        return CompiledCorner(KinematicCorner(corner, cg))
+    clone = copy.copy(template)
+    clone.symbolic = copy.copy(template.symbolic)
+    clone.symbolic.corner = corner
+    clone.symbolic.values = dict(zip(template.symbolic.hardpoints, values.values()))
+    clone.hp = np.array(list(values.values()), dtype=float)
+    clone.label, clone.where = corner.label, corner.where
+    clone.check_design()
+    return clone

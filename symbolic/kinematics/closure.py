@@ -46,7 +46,8 @@ import sympy as sp
 from camber.symbolic.errors import CamberError
 from camber.symbolic.kinematics.geometry import CornerGeometry, Vec
 
-__all__ = ["KinematicCorner", "POSE_PARAMETERS", "MODES", "design_contact_point", "design_spin_axis"]
+__all__ = ["KinematicCorner", "POSE_PARAMETERS", "MODES", "design_contact_point", "design_spin_axis",
+           "geometry_values", "structure_key"]
 
 #: The parameters every corner's equations take, in this order.
 POSE_PARAMETERS = ("travel", "rack", "bounce", "roll", "pitch", "yaw")
@@ -87,6 +88,29 @@ def design_contact_point(corner: CornerGeometry) -> Vec:
     norm = math.sqrt(sum(v * v for v in n))
     w = corner.points["wheel_centre"]
     return tuple(w[i] - corner.wheel_radius * n[i] / norm for i in range(3))
+
+
+def geometry_values(corner: CornerGeometry, cg: Vec | None = None) -> dict[str, float]:
+    """The geometry symbols' values by name, in the order :class:`KinematicCorner` creates them."""
+    out: dict[str, float] = {}
+    planar = corner.kind.planar
+    for name, xyz in corner.points.items():
+        for c, v in zip("xyz", xyz):
+            if not (planar and c == "x"):
+                out[f"{name}_{c}"] = float(v)
+    out["wheel_radius"] = corner.wheel_radius
+    out["camber0"] = corner.camber
+    if not planar:
+        out["toe0"] = corner.toe
+    for c, v in zip("xyz", cg or (0.0, 0.0, 0.0)):
+        out[f"cg_{c}"] = float(v)
+    return out
+
+
+def structure_key(corner: CornerGeometry) -> tuple:
+    """What the closure expressions depend on besides the numbers: corners with equal keys share them."""
+    return (corner.kind.name, corner.side, corner.steered, tuple(corner.points),
+            tuple(sorted(corner.attachments.items())), corner.kingpin_points)
 
 
 @dataclass

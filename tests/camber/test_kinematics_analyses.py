@@ -641,3 +641,33 @@ def test_fit_derivatives_from_a_simulated_rig_roll_test():
     assert merged.get("x", "yaw", "FL") == exact.get("x", "yaw", "FL")
     with pytest.raises(CamberError, match="no 'bounce' column"):
         fit_derivatives(data, "bounce")
+
+
+# --------------------------------------------------------------- hardpoint sensitivity
+
+@pytest.mark.parametrize("travel", [0.0, 0.04])
+def test_hardpoint_sensitivity_equals_finite_differences_of_the_geometry(travel):
+    """d(camber gain, bump steer, motion ratio, camber, toe)/d(hardpoint) by the implicit-function
+    theorem equals re-reading the geometry with the hardpoint moved by +-0.1 mm and re-solving."""
+    from camber.kinematics import hardpoint_sensitivity
+    axle = dw_axle(camber=-0.5, toe=0.1)
+    sens = hardpoint_sensitivity(geometry_from_dict(vehicle(axle)), "front", travel=travel)
+    assert sens.corner == "FL" and "tie_rod_outer_z" in sens.coordinates and "cg_z" not in sens.coordinates
+    h = 0.1                                                            # mm
+    for point, c in (("tie_rod_outer", 2), ("upper_outer", 2), ("lower_front", 1), ("spring_lower", 1)):
+        curves = []
+        for step in (h, -h):
+            pts = {k: list(v) for k, v in DW.items()}
+            pts[point][c] += step
+            g = geometry_from_dict(vehicle(dw_axle(camber=-0.5, toe=0.1, points=pts)))
+            curves.append(parallel_travel(g, "front", travel=(travel - 0.01, travel + 0.01), n=3))
+        i = sens.coordinates.index(f"{point}_{'xyz'[c]}")
+        for quantity, column in (("camber_gain", "camber_gain_FL"), ("bump_steer", "bump_steer_FL"),
+                                 ("spring_motion_ratio", "spring_motion_ratio_FL"), ("camber", "camber_FL"),
+                                 ("toe", "toe_FL")):
+            fd = (curves[0][column][1] - curves[1][column][1]) / (2 * h * 1e-3)
+            assert sens.values[quantity][i] == pytest.approx(fd, rel=1e-5, abs=1e-7), (point, c, quantity)
+    if travel == 0.0:                      # static angles are set by the file: moving a point keeps them
+        assert np.allclose(sens.values["camber"], 0, atol=1e-12) and np.allclose(sens.values["toe"], 0, atol=1e-12)
+    else:                                  # in bump the tie-rod height is what steers the wheel
+        assert sens.largest("bump_steer", 2)[0][0] in ("tie_rod_inner_z", "tie_rod_outer_z")

@@ -295,6 +295,9 @@ def test_installed_entry_point(geometry_files, tmp_path):
     (["{no_cg}", "--analysis", "derivatives"], "no_cg.toml: [vehicle] cg is needed for the suspension derivatives"),
     (["{two}", "--analysis", "parallel-travel", "--axle", "front", "--travel", "-500", "500"],
      "cannot reach travel"),
+    (["{two}", "--analysis", "steer", "--roll", "2"], "--roll applies to --analysis derivatives, not steer"),
+    (["{two}", "--analysis", "derivatives", "--at", "10"], "--at applies to --analysis sensitivity"),
+    (["{two}", "--analysis", "sensitivity", "--points", "5"], "--points applies to the sweeps"),
 ])
 def test_bad_input_is_one_line(geometry_files, tmp_path, args, needle):
     d = tmp_path / "out"
@@ -321,3 +324,38 @@ def test_plot_curves_api(suspension, tmp_path):
     assert "steer ratio" in summary_table(curves)
     table = suspension_derivatives(suspension)
     assert plot_derivative_table(table, tmp_path / "d.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_derivatives_at_an_operating_point(geometry_files, suspension, tmp_path):
+    """--bounce [mm] --roll [deg] --pitch [deg] give the table at that body pose (SI in the file)."""
+    code, stdout, err = run("kinematics", geometry_files["two"], "--analysis", "derivatives", "--out", tmp_path,
+                            "--bounce", -20, "--roll", 2.5, "--pitch", -1)
+    assert code == 0, err
+    table = read_derivative_table(tmp_path / "suspension_derivatives.csv")
+    api = suspension_derivatives(suspension, bounce=-0.02, roll=math.radians(2.5), pitch=math.radians(-1))
+    design = suspension_derivatives(suspension)
+    for name, unit, vals in api.rows():
+        q, m = name[1:].split("/d")
+        for w, v in vals.items():
+            assert math.isclose(table.get(q, m, w), v, rel_tol=1e-7, abs_tol=1e-12), (name, w)
+    # rolled, the table is no longer left/right symmetric
+    assert not math.isclose(api.get("camber", "bounce", "FL"), -api.get("camber", "bounce", "FR"), rel_tol=1e-3)
+    assert math.isclose(design.get("camber", "bounce", "FL"), -design.get("camber", "bounce", "FR"), rel_tol=1e-9)
+
+
+def test_sensitivity_writes_a_table_per_axle(geometry_files, suspension, tmp_path):
+    code, stdout, err = run("kinematics", geometry_files["two"], "--analysis", "sensitivity", "--out", tmp_path,
+                            "--at", 30)
+    assert code == 0, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sensitivity_front.csv", "sensitivity_rear.csv"]
+    from camber.kinematics import hardpoint_sensitivity
+    api = hardpoint_sensitivity(suspension, "front", travel=0.03)
+    lines = (tmp_path / "sensitivity_front.csv").read_text().splitlines()
+    header = lines[1].split(",")
+    assert header[0] == "coordinate" and "bump_steer [deg/m per mm]" in header
+    col = header.index("bump_steer [deg/m per mm]")
+    rows = {l.split(",")[0]: float(l.split(",")[col]) for l in lines[2:]}
+    assert set(rows) == set(api.coordinates)
+    i = api.coordinates.index("tie_rod_outer_z")
+    assert math.isclose(rows["tie_rod_outer_z"], api.values["bump_steer"][i] * 180 / math.pi * 1e-3, rel_tol=1e-7)
+    assert "bump_steer" in stdout and "tie_rod" in stdout

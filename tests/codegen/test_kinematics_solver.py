@@ -395,3 +395,31 @@ def test_multilink_with_two_identical_links_is_singular():
 def test_params_rejects_unknown_names(corners):
     with pytest.raises(CamberError, match="unknown pose parameter 'heave'"):
         corners["double_wishbone"].params(heave=0.1)
+
+
+# --------------------------------------------------------------- the structure cache
+
+def test_cached_corner_equals_a_fresh_compile():
+    """compile_corner reuses the CasADi functions of a corner with the same structure; with other
+    hardpoint values it must give exactly what a fresh compile of that geometry gives, and still
+    refuse a degenerate one."""
+    from camber.codegen.kinematics import compile_corner as cached_compile
+    first = geometry_from_dict(vehicle("double_wishbone", DW)).axles["front"].left
+    moved = {k: [v[0] + 7.0, v[1] - 3.0, v[2] + 11.0 if k.startswith("tie_rod") else v[2]] for k, v in DW.items()}
+    second = geometry_from_dict(vehicle("double_wishbone", moved)).axles["front"].left
+    a = cached_compile(first)
+    b = cached_compile(second)
+    fresh = CompiledCorner(KinematicCorner(second))
+    assert b.h is a.h and b is not a                                  # the functions are shared
+    P = b.params(travel=np.linspace(-0.06, 0.06, 7), rack=0.01)
+    Qb, Qf = b.solve("rig", P), fresh.solve("rig", P)
+    np.testing.assert_allclose(Qb, Qf, rtol=0, atol=1e-13)
+    ob, of = b.outputs(Qb, P), fresh.outputs(Qf, P)
+    for name in of:
+        np.testing.assert_allclose(ob[name], of[name], rtol=0, atol=1e-12, err_msg=name)
+    assert b.symbolic.corner is second and a.symbolic.corner is first
+    assert not np.allclose(a.solve("rig", P), Qb)                      # the first corner is untouched
+    dup = dict(DW, tie_rod_inner=DW["lower_front"], tie_rod_outer=DW["lower_outer"])   # tie rod = a lower link
+    bad = geometry_from_dict(vehicle("double_wishbone", dup)).axles["front"].left
+    with pytest.raises(CamberError, match="singular at design"):
+        cached_compile(bad)
