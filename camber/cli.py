@@ -490,8 +490,21 @@ def main(argv=None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 0
+    import warnings
+
+    from camber.symbolic.errors import CamberWarning
+
+    def show(message, category, *_args, **_kwargs):
+        print(f"[camber] warning: {message}", file=sys.stderr)
+
     try:
-        return args.func(args)
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", CamberWarning)
+            previous, warnings.showwarning = warnings.showwarning, show
+            try:
+                return args.func(args)
+            finally:
+                warnings.showwarning = previous
     except CamberError as exc:
         print(f"camber: error: {exc}", file=sys.stderr)
         return 2

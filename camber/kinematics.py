@@ -15,8 +15,9 @@ theorem.  Conventions (ISO 8855; angles in rad and lengths in m in the API, mm a
 * ``camber_gain`` (rad/m) and ``bump_steer`` (rad/m of toe): d camber / d travel, d toe / d travel.
 * Instant centres are those of the knuckle's motion relative to the body for the travel degree of
   freedom, projected on the front view (``ic_y``, ``ic_z``) and the side view (``svic_x``,
-  ``svic_z``); ``nan`` when at infinity.  ``roll_centre_height`` is where the two front-view
-  lines (contact point to instant centre) of an axle cross, above the ground.
+  ``svic_z``); ``nan`` when at infinity.  The roll centre is where the two front-view lines
+  (contact point to instant centre) of an axle cross: ``roll_centre_height`` above the ground line
+  through the two contact points, ``roll_centre_y`` along it from their midpoint (left positive).
 * Anti-dive / anti-lift / anti-squat: ``tan(theta) L / h * share`` (a fraction; CSV and plots in %), tan(theta) the slope
   of the side-view line from the contact point (braking, outboard brakes) or the wheel centre
   (traction, inboard drive) to the side-view instant centre, L the wheelbase, h the CG height,
@@ -28,6 +29,7 @@ theorem.  Conventions (ISO 8855; angles in rad and lengths in m in the API, mm a
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -35,7 +37,7 @@ import numpy as np
 
 from camber.codegen.files import atomic_write, check_writable
 from camber.codegen.kinematics import CompiledCorner, compile_corner
-from camber.symbolic.errors import CamberError, one_of
+from camber.symbolic.errors import CamberError, CamberWarning, one_of
 from camber.symbolic.kinematics.closure import POSE_PARAMETERS, KinematicCorner, design_contact_point
 from camber.symbolic.kinematics.derivatives import MODES, SuspensionDerivatives, derivative_unit
 from camber.symbolic.kinematics.geometry import CornerGeometry, VehicleGeometry, load_geometry
@@ -49,7 +51,7 @@ ANALYSES = ("parallel-travel", "opposite-travel", "steer", "derivatives", "sensi
 
 #: CSV / plot units of each column family (SI factor to the display unit).
 _DISPLAY = {"m": ("mm", 1e3), "rad": ("deg", 180 / math.pi), "rad/m": ("deg/m", 180 / math.pi),
-            "": ("", 1.0), "%": ("pct", 100.0), "N/m": ("N/mm", 1e-3)}
+            "": ("", 1.0), "N/m": ("N/mm", 1e-3)}
 _IP = POSE_PARAMETERS.index
 
 
@@ -114,7 +116,8 @@ class KinematicsCurves:
     columns : dict of str to numpy.ndarray
         Quantities per point, SI; per-wheel names end in ``_FL`` etc.
     units : dict of str to str
-        SI unit of each column (``"m"``, ``"rad"``, ``"rad/m"``, ``""``, ``"%"``, ``"N/m"``).
+        SI unit of each column (``"m"``, ``"rad"``, ``"rad/m"``, ``""``, ``"N/m"``); the anti-pitch
+        and Ackermann columns (:data:`PERCENT`) are dimensionless fractions, shown in percent.
     design_index : int
         Index of the design position (zero travel / roll / rack) in the sweep.
     """
@@ -138,13 +141,19 @@ class KinematicsCurves:
             raise one_of("column", name, self.columns, context=self.analysis, sort=False)
         return self.columns[name]
 
+    def _display_unit(self, name: str) -> tuple[str, float]:
+        base = name.rsplit("_", 1)[0] if name.rsplit("_", 1)[-1] in ("FL", "FR", "RL", "RR") else name
+        if base in PERCENT:
+            return "pct", 100.0
+        return _DISPLAY[self.units[name]]
+
     def display(self, name: str) -> tuple[np.ndarray, str]:
-        """A column in display units (mm, deg, N/mm, %) and the unit's name."""
-        unit, factor = _DISPLAY[self.units[name]]
+        """A column in display units (mm, deg, N/mm, pct) and the unit's name."""
+        unit, factor = self._display_unit(name)
         return self.columns[name] * factor, unit
 
     def header(self, name: str) -> str:
-        unit, _ = _DISPLAY[self.units[name]]
+        unit, _ = self._display_unit(name)
         return f"{name}_{unit.replace('/', '_per_')}" if unit else name
 
     def to_csv(self, path: str | Path, force: bool = False) -> Path:
@@ -202,17 +211,25 @@ def _corner_quantities(cc: CompiledCorner, Q: np.ndarray, P: np.ndarray) -> dict
     """Design-report quantities of one corner along a rig sweep (SI)."""
     corner: CornerGeometry = cc.symbolic.corner
     out = cc.outputs(Q, P)
-    _, d = cc.derivatives("rig", Q, P)
+    dq, d = cc.derivatives("rig", Q, P)
     dtr = _IP("travel")
-    res = {"travel": out["travel"], "camber": out["camber"], "toe": out["toe"], "steer": out["steer"]}
+    # knuckle speed per unit travel (rotations scaled by the wheel radius), relative to design:
+    # it grows without bound as a link approaches full extension (the end of travel, a toggle)
+    v = dq[:, :, dtr].copy()
+    v[:, -3 if not corner.kind.planar else -1:] *= corner.wheel_radius
+    speed = np.linalg.norm(v, axis=1)
+    planar = corner.kind.planar
+    res = {"travel": out["travel"], "camber": out["camber"], "_speed": speed}
+    if not planar:                                  # a front-view mechanism neither steers nor moves fore-aft
+        res.update(toe=out["toe"], steer=out["steer"], bump_steer=d["toe"][:, dtr])
     res["camber_gain"] = d["camber"][:, dtr]
-    res["bump_steer"] = d["toe"][:, dtr]
     c0 = design_contact_point(corner)
     C = np.vstack([out[f"contact_{c}"] for c in "xyz"])
     W = np.vstack([out[f"wheel_centre_{c}"] for c in "xyz"])
     res["contact_x"], res["contact_y"], res["contact_z"] = C
     res["half_track_change"] = corner.sign * (C[1] - c0[1])
-    res["wheelbase_change"] = C[0] - c0[0]
+    if not planar:
+        res["wheelbase_change"] = C[0] - c0[0]
     res["ground_z"] = C[2]
 
     # steering axis
@@ -280,8 +297,10 @@ _UNITS = {"travel": "m", "camber": "rad", "toe": "rad", "steer": "rad", "camber_
           "trail": "m", "ic_y": "m", "ic_z": "m", "svic_x": "m", "svic_z": "m", "spring_length": "m",
           "damper_length": "m", "spring_motion_ratio": "", "damper_motion_ratio": "", "wheel_rate": "N/m",
           "camber_ground": "rad", "track_change": "m", "roll_centre_height": "m", "roll_centre_y": "m",
-          "roll_angle": "rad", "rack": "m", "anti_dive": "%", "anti_lift_braking": "%", "anti_squat": "%",
-          "anti_lift_traction": "%", "ackermann": "%", "steer_ratio": "rad/m"}
+          "roll_angle": "rad", "rack": "m", "anti_dive": "", "anti_lift_braking": "", "anti_squat": "",
+          "anti_lift_traction": "", "ackermann": "", "rack_gain": "rad/m"}
+#: Dimensionless fractions shown in percent (CSV suffix ``_pct``, which read_table reads back as a fraction).
+PERCENT = ("anti_dive", "anti_lift_braking", "anti_squat", "anti_lift_traction", "ackermann")
 _REPORTED = ("travel", "camber", "toe", "steer", "camber_gain", "bump_steer", "caster", "kpi", "scrub_radius",
              "trail", "half_track_change", "wheelbase_change", "ic_y", "ic_z", "svic_x", "svic_z",
              "spring_length", "spring_motion_ratio", "damper_length", "damper_motion_ratio", "wheel_rate")
@@ -291,8 +310,11 @@ def _roll_centre(left: dict, right: dict) -> tuple[np.ndarray, np.ndarray]:
     """Crossing of the two front-view lines through the contact points, perpendicular to their velocities.
 
     Where the two lines coincide (e.g. parallel equal arms at design: both lie along the ground),
-    the crossing is taken on the centre plane between the wheels.  Returns (lateral position,
-    height above the mean contact height).
+    the crossing is taken on the centre plane between the wheels.  Returns the roll centre in the
+    ground's frame: its position along the ground line through the two contact points (from their
+    midpoint, to the left positive) and its height above that line.  With the body level these are
+    the lateral position and the height above the ground; in roll the ground is tilted relative to
+    the body and both are measured along and normal to it.
     """
     yl, zl, yr, zr = left["contact_y"], left["contact_z"], right["contact_y"], right["contact_z"]
     # line i: through (y_i, z_i) with direction (-vz, vy)
@@ -306,8 +328,18 @@ def _roll_centre(left: dict, right: dict) -> tuple[np.ndarray, np.ndarray]:
         s = np.where(crossing, ((yr - yl) * dr[1] - (zr - zl) * dr[0]) / den, (y_mid - yl) / dl[0])
     y = np.where(crossing, yl + s * dl[0], y_mid)
     z = zl + s * dl[1]
-    ground = 0.5 * (zl + zr)
-    return y, z - ground
+    # the ground is the line through the two contact points (tilted relative to the body in roll)
+    gy, gz = yr - yl, zr - zl
+    norm = np.hypot(gy, gz)
+    gy, gz = gy / norm, gz / norm
+    if np.any(gy > 0):                                     # make the ground direction point left (+y)
+        gy, gz = np.where(gy < 0, -gy, gy), np.where(gy < 0, -gz, gz)
+    else:
+        gy, gz = -gy, -gz
+    ry, rz = y - y_mid, z - 0.5 * (zl + zr)
+    along = ry * gy + rz * gz                              # from the midpoint, along the ground to the left
+    height = -ry * gz + rz * gy                            # perpendicular to the ground, upward
+    return along, height
 
 
 def _anti(geometry: VehicleGeometry, axle: str, res: dict, cc: CompiledCorner) -> dict[str, np.ndarray]:
@@ -323,11 +355,30 @@ def _anti(geometry: VehicleGeometry, axle: str, res: dict, cc: CompiledCorner) -
     out = {}
     if g.brake_front_fraction is not None:
         share = g.brake_front_fraction if axle == "front" else 1 - g.brake_front_fraction
-        out["anti_dive" if axle == "front" else "anti_lift_braking"] = sx * res["_tan_brake"] * L / h * share
+        if share > 0:
+            out["anti_dive" if axle == "front" else "anti_lift_braking"] = sx * res["_tan_brake"] * L / h * share
     if g.drive_front_fraction is not None:
         share = g.drive_front_fraction if axle == "front" else 1 - g.drive_front_fraction
-        out["anti_lift_traction" if axle == "front" else "anti_squat"] = sx * res["_tan_drive"] * L / h * share
+        if share > 0:                                      # an undriven axle has no traction anti-pitch
+            out["anti_lift_traction" if axle == "front" else "anti_squat"] = sx * res["_tan_drive"] * L / h * share
     return out
+
+
+#: Knuckle speed per unit travel, relative to design, above which a sweep point is flagged.
+LOCKUP_WARNING = 3.0
+
+
+def _warn_near_lockup(cc: CompiledCorner, res: dict, P: np.ndarray) -> None:
+    i0 = _design_index(P)
+    ratio = res["_speed"] / res["_speed"][i0]
+    bad = np.flatnonzero(ratio > LOCKUP_WARNING)
+    if bad.size:
+        j = bad[np.argmax(ratio[bad])]
+        what = ", ".join(f"{n} {P[i, j]:+.3g} m" for i, n in enumerate(POSE_PARAMETERS[:2]) if P[i, j] != 0)
+        warnings.warn(CamberWarning(
+            f"{cc.where}: near the end of its travel at {what}: the knuckle moves {ratio[j]:.1f} times as fast "
+            f"per unit input as at design (a link close to full extension); the curves change rapidly there"),
+            stacklevel=3)
 
 
 def _assemble(suspension: KinematicSuspension, analysis: str, axle: str, P_left: np.ndarray,
@@ -336,6 +387,8 @@ def _assemble(suspension: KinematicSuspension, analysis: str, axle: str, P_left:
     cl, cr = suspension.axle_corners(axle)
     rl = _corner_quantities(cl, cl.solve("rig", P_left), P_left)
     rr = _corner_quantities(cr, cr.solve("rig", P_right), P_right)
+    _warn_near_lockup(cl, rl, P_left)
+    _warn_near_lockup(cr, rr, P_right)
     cols: dict[str, np.ndarray] = dict(extra_x or {})
     units = {k: _UNITS[k] for k in cols}
     for res, cc in ((rl, cl), (rr, cr)):
@@ -424,7 +477,7 @@ def steer_sweep(geometry, axle: str = "front", rack: tuple[float, float] | None 
     """Rack travel with the wheel centres at design height (a steering sweep on a rig).
 
     ``rack`` (m) moves the steering rack to the left (+y); default (-0.06, 0.06).  Adds
-    ``steer_ratio_XX`` (rad of steer per m of rack) and, with both axles in the file,
+    ``rack_gain_XX`` (rad of steer per m of rack) and, with both axles in the file,
     ``ackermann`` (a fraction, 1 = ideal): (d_inner - d_outer) / (d_inner - d_outer,Ackermann) with
     cot d_outer,Ackermann - cot d_inner = track / wheelbase, the steer angles measured from their
     straight-ahead values (static toe removed).
@@ -438,8 +491,8 @@ def steer_sweep(geometry, axle: str = "front", rack: tuple[float, float] | None 
     curves = _assemble(s, "steer", axle, P, P, "rack", {"rack": r})
     for cc in (cl, cr):
         _, d = cc.derivatives("rig", cc.solve("rig", P), P)
-        curves.columns[f"steer_ratio_{cc.label}"] = d["steer"][:, _IP("rack")]
-        curves.units[f"steer_ratio_{cc.label}"] = "rad/m"
+        curves.columns[f"rack_gain_{cc.label}"] = d["steer"][:, _IP("rack")]
+        curves.units[f"rack_gain_{cc.label}"] = "rad/m"
     g = s.geometry
     if {"front", "rear"} <= set(g.axles) and axle == "front":
         i0 = curves.design_index                # steer angles from straight ahead (static toe removed)
@@ -469,7 +522,9 @@ def suspension_derivatives(geometry, bounce: float = 0.0, roll: float = 0.0, pit
     Each corner's contact point stays on the ground plane while the body moves (Maalej §3.3); the
     derivatives of (x, y, z, camber, steer, spring, damper) with respect to (bounce, roll, pitch,
     yaw) about the CG come from the implicit-function theorem.  See
-    :mod:`camber.symbolic.kinematics.derivatives` for the quantities and signs.
+    :mod:`camber.symbolic.kinematics.derivatives` for the quantities and signs (ground frame;
+    ``table.relative_to_body()`` for the suspension's own part).  A 2-D (front-view) corner gives
+    Maalej's Table 6.1 entries only: y, z, camber, spring and damper against bounce and roll.
 
     Parameters
     ----------
@@ -485,23 +540,27 @@ def suspension_derivatives(geometry, bounce: float = 0.0, roll: float = 0.0, pit
     s = _suspension(geometry)
     g = s.geometry
     g.require_cg("the suspension derivatives (the body modes turn about it)")
-    values = {}
+    values, contact = {}, {}
     for corner in g.corners:
         cc = s.corner(corner.label)
         P = cc.params(bounce=bounce, roll=roll, pitch=pitch, rack=rack)
         Q = cc.solve("ground", P)
         _, d = cc.derivatives("ground", Q, P)
+        out = cc.outputs(Q, P)
+        contact[corner.label] = tuple(float(out[f"contact_ground_{c}"][0]) - g.cg[i] for i, c in enumerate("xyz"))
+        planar = corner.kind.planar
         entries = {}
         for q, name in _TABLE_OUTPUTS.items():
-            if name in d:
+            if name in d and not (planar and q in ("x", "steer")):
                 for m in MODES:
-                    entries[(q, m)] = float(d[name][0, _IP(m)])
+                    if not (planar and m in ("pitch", "yaw")):     # a front-view mechanism: Maalej's Table 6.1
+                        entries[(q, m)] = float(d[name][0, _IP(m)])
         values[corner.label] = entries
     track = {a: g.track(a) for a in g.axles}
     wheelbase = g.wheelbase if {"front", "rear"} <= set(g.axles) else None
     return SuspensionDerivatives(values, source=f"{g.label} ({g.source})",
                                  operating_point={"bounce": bounce, "roll": roll, "pitch": pitch, "rack": rack},
-                                 track=track, wheelbase=wheelbase)
+                                 track=track, wheelbase=wheelbase, contact=contact)
 
 
 def write_derivative_table(table: SuspensionDerivatives, path: str | Path, force: bool = False,
@@ -607,7 +666,9 @@ def fit_derivatives(data, mode: str, degree: int = 2, source: str = "") -> Suspe
         SI columns (e.g. from :func:`camber.io.table.read_table`): the mode variable, named
         ``bounce`` (m) or ``roll``/``pitch``/``yaw`` (rad), and any of ``x_FL``, ``y_FL``,
         ``z_FL``, ``camber_FL``, ``steer_FL``, ``spring_FL``, ``damper_FL`` (m or rad, ISO 8855;
-        camber and steer as rotations about +x and +z) for the wheels measured.
+        camber and steer as rotations about +x and +z, ground frame) for the wheels measured.
+        Side-signed rig angles must be converted first: rotation = -camber, steer = -toe on a
+        left wheel; +camber, +toe on a right wheel.
     mode : {"bounce", "roll", "pitch", "yaw"}
     degree : int
         Polynomial degree (1 = straight line).

@@ -64,7 +64,7 @@ LABELS = {
     "anti_squat": "anti-squat",
     "anti_lift_traction": "anti-lift in traction",
     "ackermann": "Ackermann (100 = ideal, 0 = parallel)",
-    "steer_ratio": "steer ratio d steer/d rack",
+    "rack_gain": "rack gain d steer/d rack",
 }
 
 #: Axis labels of panels showing several quantities (of one unit); the legend names each curve.
@@ -94,7 +94,7 @@ _TRAVEL_GROUPS = (
     ("anti", "anti-dive/lift/squat", (("anti_dive", "anti_lift_braking"), ("anti_squat", "anti_lift_traction"))),
 )
 _STEER_GROUPS = (
-    ("steer", "steer angles and Ackermann", (("steer",), ("_outer_inner",), ("ackermann",), ("steer_ratio",))),
+    ("steer", "steer angles and Ackermann", (("steer",), ("_outer_inner",), ("ackermann",), ("rack_gain",))),
     ("camber_toe", "camber and toe", (("camber",), ("toe",))),
     ("caster_kpi", "caster and KPI", (("caster",), ("kpi",))),
     ("scrub_trail", "scrub radius and trail", (("scrub_radius",), ("trail",))),
@@ -310,7 +310,7 @@ _SUMMARY_ROWS = (
     ("anti-lift (braking)", "anti_lift_braking", 100.0, "%", "p"),
     ("anti-squat", "anti_squat", 100.0, "%", "p"),
     ("anti-lift (traction)", "anti_lift_traction", 100.0, "%", "p"),
-    ("steer ratio", "steer_ratio", _DEG / 1e3, "deg/mm", "s"),
+    ("rack gain (steer per rack)", "rack_gain", _DEG / 1e3, "deg/mm", "s"),
     ("roll-centre height", "roll_centre_height", 1e3, "mm", "po"),
 )
 

@@ -176,6 +176,24 @@ class CompiledCorner:
         z = np.zeros((len(POSE_PARAMETERS), 1))
         return float(self.outputs(np.zeros((self.nq, 1)), z)[name][0])
 
+    def conditioning(self, mode: str, Q: np.ndarray, P: np.ndarray, hp: np.ndarray | None = None) -> np.ndarray:
+        """Reciprocal condition number of the row-normalised closure Jacobian G_q at each column.
+
+        1 for a well-conditioned mechanism; it falls towards 0 as the mechanism approaches a
+        singular (locked, toggle) position, where small errors in the hardpoints give large pose
+        errors and the derivatives blow up.
+        """
+        fns = self.__dict__.setdefault("_jacobian_functions", {})
+        if mode not in fns:
+            fns[mode] = casadi.Function(f"{self.label}_Gq_{mode}", [self._q, self._p, self._hp],
+                                        [casadi.jacobian(self._g[mode], self._q)])
+        hp = self.hp if hp is None else hp
+        n = Q.shape[1]
+        J = np.array(fns[mode].map(n)(Q, P, hp)).reshape(self.nq, n, self.nq).transpose(1, 0, 2)
+        J = J / np.linalg.norm(J, axis=2, keepdims=True)
+        S = np.linalg.svd(J, compute_uv=False)
+        return S[:, -1] / S[:, 0]
+
     # ------------------------------------------------------------------------------- checks
     def check_design(self) -> None:
         """Refuse a design position whose closure Jacobian is singular, naming the constraints."""

@@ -22,3 +22,7 @@ def one_of(kind: str, name: str, valid, context: str = "", sort: bool = True) ->
     valid = sorted(valid) if sort else list(valid)
     prefix = f"{context}: " if context else ""
     return CamberError(f"{prefix}unknown {kind} '{name}'; valid: {', '.join(valid)}")
+
+
+class CamberWarning(UserWarning):
+    """A result camber computed but that the user should look at (e.g. a mechanism near lock-up)."""

@@ -16,8 +16,19 @@ quantity   meaning                                                              
 ========== ======================================================================= ======
 
 ``camber`` and ``steer`` here are *rotations* in the axis sense, the same on both sides (so
-d camber/d roll is about +1 on every wheel), as in Maalej's tables and an SPMD's output; the
-design-report camber (top outward positive) of the travel analyses is side-signed instead.
+d camber/d roll is about +1 on every wheel), as in Maalej's tables; the design-report camber (top
+outward positive) of the travel analyses is side-signed instead.  Measured data with side-signed
+angles must be converted before :func:`camber.kinematics.fit_derivatives` (right wheels: camber
+rotation = +camber, left wheels: -camber; steer rotation = -toe on the left, +toe on the right).
+
+x, y, camber and steer are **ground-frame** quantities: they include the rigid motion of the
+wheel with the body (d steer/d yaw = 1, d x/d yaw = -y'), which is what Maalej's contact-point
+velocities (Eqs. 4.46-4.47) need.  For the slip angle (Eq. 4.50) use the steer and camber
+relative to the body, :meth:`SuspensionDerivatives.relative_to_body`, and never multiply the
+yaw column by an accumulated yaw angle.  At an operating point away from design the modes are
+increments of the body pose (bounce, and roll/pitch/yaw Euler angles about axes through the CG
+parallel to the ground axes); at the design attitude these are the body rates' directions.  In SAE
+axes (:meth:`to_sae`) ``z`` points down, so d z/d bounce stays about -1 (both flip).
 
 Modes (ISO 8855, about the sprung-mass CG): ``bounce`` (m, up), ``roll``, ``pitch``, ``yaw``
 (rad, right-hand about x forward, y left, z up).  Values are SI in ISO axes; :meth:`to_sae`
@@ -78,6 +89,10 @@ class SuspensionDerivatives:
         Body pose the table was computed at (``bounce`` m, ``roll``/``pitch`` rad), if computed.
     track, wheelbase : dict / float or None
         Design track per axle and wheelbase (m), if known.
+    contact : dict of str to (float, float, float)
+        Contact point of each wheel relative to the CG (m, ground frame), if computed.
+    relative : bool
+        True for a table from :meth:`relative_to_body` (the body's own motion removed).
     """
 
     values: dict[str, dict[tuple[str, str], float]]
@@ -85,6 +100,8 @@ class SuspensionDerivatives:
     operating_point: dict[str, float] = field(default_factory=dict)
     track: dict[str, float] = field(default_factory=dict)
     wheelbase: float | None = None
+    contact: dict[str, tuple[float, float, float]] = field(default_factory=dict)
+    relative: bool = False
 
     def __post_init__(self) -> None:
         for wheel, entries in self.values.items():
@@ -125,14 +142,53 @@ class SuspensionDerivatives:
                     out.append((f"d{q}/d{m}", derivative_unit(q, m), vals))
         return out
 
+    def relative_to_body(self) -> SuspensionDerivatives:
+        """The suspension's own part: the body's rigid motion at each contact point removed.
+
+        The table's x, y, camber and steer are ground-frame quantities: they include the motion
+        the wheel would have if it were bolted to the body (d steer/d yaw = 1, d x/d yaw = -y', d
+        camber/d roll ~ 1, ...), which is what the contact-point velocities of Maalej's Eqs.
+        4.46-4.47 need.  A slip angle (Eq. 4.50) needs the steer and camber *relative to the
+        body* instead: this table subtracts, for each mode, the motion of the body point at the
+        contact point (bounce (0, 0, 1); roll e_x x r; pitch e_y x r; yaw e_z x r, r the contact
+        point relative to the CG) from x and y, the body's roll from camber and its yaw from
+        steer.  z, spring and damper are relative to the body already.  Needs :attr:`contact`.
+        """
+        if self.relative:
+            return self
+        missing = [w for w in self.wheels if w not in self.contact]
+        if missing:
+            raise CamberError(f"{self.source}: relative_to_body needs the contact points of {', '.join(missing)} "
+                              f"(a computed table has them; a measured one does not)")
+        values = {}
+        for w in self.wheels:
+            rx, ry, rz = self.contact[w]
+            rigid = {"bounce": (0.0, 0.0), "roll": (0.0, -rz), "pitch": (rz, 0.0), "yaw": (-ry, rx)}
+            out = {}
+            for (q, m), v in self.values[w].items():
+                if q == "x":
+                    v -= rigid[m][0]
+                elif q == "y":
+                    v -= rigid[m][1]
+                elif q == "camber" and m == "roll" or q == "steer" and m == "yaw":
+                    v -= 1.0
+                out[(q, m)] = v
+            values[w] = out
+        return SuspensionDerivatives(values, source=f"{self.source}, relative to the body",
+                                     operating_point=dict(self.operating_point), track=dict(self.track),
+                                     wheelbase=self.wheelbase, contact=dict(self.contact), relative=True)
+
     def merged(self, other: SuspensionDerivatives) -> SuspensionDerivatives:
         """This table with ``other``'s entries added (e.g. a bounce test and a roll test); ``other`` wins on overlap."""
+        if self.relative != other.relative:
+            raise CamberError(f"cannot merge a body-relative table with a ground-frame one ({self.source}; {other.source})")
         values = {w: dict(e) for w, e in self.values.items()}
         for w, e in other.values.items():
             values.setdefault(w, {}).update(e)
         source = " + ".join(s for s in (self.source, other.source) if s)
         return SuspensionDerivatives(values, source=source, operating_point={**self.operating_point, **other.operating_point},
-                                     track=self.track or other.track, wheelbase=self.wheelbase or other.wheelbase)
+                                     track=self.track or other.track, wheelbase=self.wheelbase or other.wheelbase,
+                                     contact={**other.contact, **self.contact}, relative=self.relative)
 
     # ------------------------------------------------------------------- SAE / Maalej form
     def to_sae(self, length_unit: str = "in") -> dict[str, dict[tuple[str, str], float]]:

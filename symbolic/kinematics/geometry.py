@@ -45,6 +45,9 @@ File format
     [front.attachments]                    # optional: the body a spring/damper end is fixed in
     spring_lower = "lower_arm"             # body | knuckle | an arm | a link (point on its axis)
 
+A ``double_wishbone_2d`` axle gives its points as ``[y, z]`` in the front-view plane
+``x = axle_x`` (an axle key, length unit, default 0); two 2-D axles need different ``axle_x``.
+
 Every error is one line naming the file and the key, e.g.
 ``"sedan.toml: [front.hardpoints] missing points: tie_rod_outer"``.
 """
@@ -73,7 +76,7 @@ _TOP = ("geometry", "vehicle", "front", "rear")
 _GEOMETRY_KEYS = ("name", "source", "length_unit")
 _VEHICLE_KEYS = ("cg", "brake_front_fraction", "drive_front_fraction")
 _AXLE_KEYS = ("type", "wheel_radius", "camber_deg", "toe_deg", "steered", "spring_rate", "spring_preload",
-              "hardpoints", "hardpoints_right", "attachments", "kingpin")
+              "hardpoints", "hardpoints_right", "attachments", "kingpin", "axle_x")
 #: Points closer than this are "coincident" (m).
 COINCIDENT = 1e-6
 
@@ -284,6 +287,11 @@ def geometry_from_dict(data: Mapping[str, Any], name: str = "geometry", path: Pa
             axles[axle] = _axle(data[axle], axle, scale, label)
     if not axles:
         raise CamberError(f"{label}: no axle; add a [front] or [rear] table")
+    if len(axles) == 2 and all(a.kind.planar for a in axles.values()):
+        xf, xr = (axles[a].left.points["wheel_centre"][0] for a in ("front", "rear"))
+        if xf <= xr:
+            raise CamberError(f"{label}: [rear] axle_x must be behind (less than) [front] axle_x for 2-D axles, "
+                              f"got {xr:g} m and {xf:g} m")
     return VehicleGeometry(name=str(meta.get("name", name)), source=source.strip(), path=path, cg=cg,
                            brake_front_fraction=fractions["brake_front_fraction"],
                            drive_front_fraction=fractions["drive_front_fraction"], axles=axles, origin=label)
@@ -318,8 +326,11 @@ def _axle(table: Any, axle: str, scale: float, label: str) -> AxleGeometry:
         raise CamberError(f"{where} spring_rate must be >= 0")
     preload = _quantity(table.get("spring_preload", 0.0), "N", f"{where} spring_preload")
 
-    left = _points(table, "hardpoints", kind, scale, label, axle, required=True)
-    right = _points(table, "hardpoints_right", kind, scale, label, axle, required=False)
+    axle_x = _number(table.get("axle_x", 0.0), f"{where} axle_x") * scale
+    if "axle_x" in table and not kind.planar:
+        raise CamberError(f"{where} axle_x: only a double_wishbone_2d axle takes it (3-D points carry their own x)")
+    left = _points(table, "hardpoints", kind, scale, label, axle, required=True, x=axle_x)
+    right = _points(table, "hardpoints_right", kind, scale, label, axle, required=False, x=axle_x)
     if right is None:
         right = {k: (x, -y, z) for k, (x, y, z) in left.items()}
     elif set(right) != set(left):
@@ -365,7 +376,7 @@ def _axle(table: Any, axle: str, scale: float, label: str) -> AxleGeometry:
     return AxleGeometry(axle=axle, left=corners[0], right=corners[1])
 
 
-def _points(table, key, kind: SuspensionType, scale, label, axle, required) -> dict[str, Vec] | None:
+def _points(table, key, kind: SuspensionType, scale, label, axle, required, x: float = 0.0) -> dict[str, Vec] | None:
     where = f"{label}: [{axle}.{key}]"
     raw = table.get(key)
     if raw is None:
@@ -382,7 +393,7 @@ def _points(table, key, kind: SuspensionType, scale, label, axle, required) -> d
     missing = [p for p in kind.required_points if p not in raw]
     if missing:
         raise CamberError(f"{where} missing points: {', '.join(missing)}")
-    return {name: _point(value, scale, f"{where} {name}", kind.planar) for name, value in raw.items()}
+    return {name: _point(value, scale, f"{where} {name}", kind.planar, x) for name, value in raw.items()}
 
 
 def _check_corner(corner: CornerGeometry, label: str) -> None:
@@ -472,13 +483,13 @@ def _quantity(value: Any, si_unit: str, where: str) -> float:
     return _number(value, where)
 
 
-def _point(value: Any, scale: float, where: str, planar: bool) -> Vec:
+def _point(value: Any, scale: float, where: str, planar: bool, x: float = 0.0) -> Vec:
     n = 2 if planar else 3
     shape = "[y, z]" if planar else "[x, y, z]"
     if not isinstance(value, list) or len(value) != n:
         raise CamberError(f"{where} must be a point {shape}, got {value!r}")
     coords = [_number(v, where) * scale for v in value]
-    return (0.0, coords[0], coords[1]) if planar else (coords[0], coords[1], coords[2])
+    return (x, coords[0], coords[1]) if planar else (coords[0], coords[1], coords[2])
 
 
 def _sub(a: Vec, b: Vec) -> Vec:

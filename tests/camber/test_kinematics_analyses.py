@@ -407,8 +407,8 @@ def test_steer_sweep_mirrors(straight):
     # tie rods behind the axle: the rack to the left pushes the knuckles' rear to the left,
     # the wheels turn right (negative steer about +z)
     assert np.all(np.diff(c["steer_FL"]) < 0) and np.all(np.diff(c["steer_FR"]) < 0)
-    assert np.all(c["steer_ratio_FL"] < 0)
-    np.testing.assert_allclose(c["steer_ratio_FL"], np.gradient(c["steer_FL"], rack), rtol=2e-2)
+    assert np.all(c["rack_gain_FL"] < 0)
+    np.testing.assert_allclose(c["rack_gain_FL"], np.gradient(c["steer_FL"], rack), rtol=2e-2)
     # with both axles present the Ackermann column exists (nan below 1 deg of steer)
     assert "ackermann" in c.columns
     assert np.isnan(c["ackermann"][5])

@@ -221,7 +221,7 @@ def test_sweep_summaries_quote_design_values(runs, suspension):
         assert label in stdout
     assert "roll camber" in runs["opposite-travel"][1] and "roll-centre y migration" in runs["opposite-travel"][1]
     steer_out = runs["steer"][1]
-    assert "steer ratio" in steer_out and "Ackermann at rack +50 mm" in steer_out
+    assert "rack gain" in steer_out and "Ackermann at rack +50 mm" in steer_out
 
 
 def test_derivatives_write_iso_and_sae_tables(runs, suspension):
@@ -321,7 +321,7 @@ def test_plot_curves_api(suspension, tmp_path):
     with pytest.raises(CamberError, match="st_steer.png: exists"):
         plot_curves(curves, tmp_path, prefix="st")
     assert plot_curves(curves, tmp_path, prefix="st", force=True) == paths
-    assert "steer ratio" in summary_table(curves)
+    assert "rack gain" in summary_table(curves)
     table = suspension_derivatives(suspension)
     assert plot_derivative_table(table, tmp_path / "d.png").read_bytes()[:4] == b"\x89PNG"
 
