@@ -23,6 +23,7 @@ from functools import cached_property
 
 import casadi
 import numpy as np
+import sympy
 
 from camber.codegen.translate import to_casadi
 from camber.symbolic.errors import CamberError
@@ -56,7 +57,7 @@ class CompiledCorner:
         symbols.update({s: p[i] for i, s in enumerate(corner.p)})
         symbols.update({s: hp[i] for i, s in enumerate(corner.hardpoints)})
         self.output_names = corner.output_names()
-        exprs = [corner.equations[m] for m in _MODES] + [sp_matrix(corner.outputs[n] for n in self.output_names)]
+        exprs = [corner.equations[m] for m in _MODES] + [sympy.Matrix([corner.outputs[n] for n in self.output_names])]
         translated = to_casadi(exprs, symbols)
         self._g = dict(zip(_MODES, translated[:2]))
         h = translated[2]
@@ -302,11 +303,6 @@ class CompiledCorner:
         dq = np.array(dq).reshape(self.nq, n, m).transpose(1, 0, 2)
         dh = np.array(dh).reshape(len(self.output_names), n, m).transpose(1, 0, 2)
         return dq, {name: dh[:, i, :] for i, name in enumerate(self.output_names)}
-
-
-def sp_matrix(exprs):
-    import sympy
-    return sympy.Matrix(list(exprs))
 
 
 _TEMPLATES: dict[tuple, CompiledCorner] = {}
