@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -38,8 +38,8 @@ import numpy as np
 from camber.codegen.files import atomic_write, check_writable
 from camber.codegen.kinematics import CompiledCorner, compile_corner
 from camber.symbolic.errors import CamberError, CamberWarning, one_of
-from camber.symbolic.kinematics.closure import POSE_PARAMETERS, KinematicCorner, design_contact_point
-from camber.symbolic.kinematics.derivatives import MODES, SuspensionDerivatives, derivative_unit
+from camber.symbolic.kinematics.closure import POSE_PARAMETERS, design_contact_point
+from camber.symbolic.kinematics.derivatives import MODES, SuspensionDerivatives
 from camber.symbolic.kinematics.geometry import CornerGeometry, VehicleGeometry, load_geometry
 
 __all__ = ["KinematicSuspension", "KinematicsCurves", "parallel_travel", "opposite_travel", "steer_sweep",
@@ -223,6 +223,8 @@ def _corner_quantities(cc: CompiledCorner, Q: np.ndarray, P: np.ndarray) -> dict
     if not planar:                                  # a front-view mechanism neither steers nor moves fore-aft
         res.update(toe=out["toe"], steer=out["steer"], bump_steer=d["toe"][:, dtr])
     res["camber_gain"] = d["camber"][:, dtr]
+    if corner.steered:
+        res["rack_gain"] = d["steer"][:, _IP("rack")]
     c0 = design_contact_point(corner)
     C = np.vstack([out[f"contact_{c}"] for c in "xyz"])
     W = np.vstack([out[f"wheel_centre_{c}"] for c in "xyz"])
@@ -382,7 +384,7 @@ def _warn_near_lockup(cc: CompiledCorner, res: dict, P: np.ndarray) -> None:
 
 
 def _assemble(suspension: KinematicSuspension, analysis: str, axle: str, P_left: np.ndarray,
-              P_right: np.ndarray, x: str, extra_x: dict | None = None) -> KinematicsCurves:
+              P_right: np.ndarray, x: str, extra_x: dict | None = None, extra: tuple = ()) -> KinematicsCurves:
     g = suspension.geometry
     cl, cr = suspension.axle_corners(axle)
     rl = _corner_quantities(cl, cl.solve("rig", P_left), P_left)
@@ -393,7 +395,7 @@ def _assemble(suspension: KinematicSuspension, analysis: str, axle: str, P_left:
     units = {k: _UNITS[k] for k in cols}
     for res, cc in ((rl, cl), (rr, cr)):
         res.update(_anti(g, axle, res, cc))
-    for name in _REPORTED + ("anti_dive", "anti_lift_braking", "anti_squat", "anti_lift_traction"):
+    for name in _REPORTED + ("anti_dive", "anti_lift_braking", "anti_squat", "anti_lift_traction") + extra:
         for res, cc in ((rl, cl), (rr, cr)):
             if name in res:
                 cols[f"{name}_{cc.label}"] = res[name]
@@ -488,11 +490,7 @@ def steer_sweep(geometry, axle: str = "front", rack: tuple[float, float] | None 
         raise CamberError(f"{s.geometry.label}: the {axle} axle is not steered (set steered = true in [{axle}])")
     r = _sweep(rack, (-0.06, 0.06), n, "rack")
     P = cl.params(rack=r)
-    curves = _assemble(s, "steer", axle, P, P, "rack", {"rack": r})
-    for cc in (cl, cr):
-        _, d = cc.derivatives("rig", cc.solve("rig", P), P)
-        curves.columns[f"rack_gain_{cc.label}"] = d["steer"][:, _IP("rack")]
-        curves.units[f"rack_gain_{cc.label}"] = "rad/m"
+    curves = _assemble(s, "steer", axle, P, P, "rack", {"rack": r}, extra=("rack_gain",))
     g = s.geometry
     if {"front", "rear"} <= set(g.axles) and axle == "front":
         i0 = curves.design_index                # steer angles from straight ahead (static toe removed)
@@ -505,7 +503,7 @@ def steer_sweep(geometry, axle: str = "front", rack: tuple[float, float] | None 
             ideal = np.arctan(1.0 / (1.0 / np.tan(inner) + ratio))
             ack = (inner - outer) / (inner - ideal)
         curves.columns["ackermann"] = np.where(np.abs(inner) > math.radians(1.0), ack, np.nan)
-        curves.units["ackermann"] = "%"
+        curves.units["ackermann"] = ""                 # a fraction, shown in percent
     return curves
 
 

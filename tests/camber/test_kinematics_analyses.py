@@ -37,7 +37,7 @@ from camber.kinematics import (KinematicSuspension, opposite_travel, parallel_tr
                                steer_sweep, suspension_derivatives, write_derivative_table)
 from camber.symbolic.errors import CamberError
 from camber.symbolic.kinematics import SuspensionDerivatives, design_contact_point, geometry_from_dict
-from camber.symbolic.kinematics.derivatives import MODES, QUANTITIES
+from camber.symbolic.kinematics.derivatives import MODES
 
 IN = 0.0254
 

@@ -3,7 +3,6 @@ percent columns, end-of-travel warnings."""
 
 from __future__ import annotations
 
-import math
 import tomllib
 import warnings
 
@@ -113,6 +112,7 @@ def test_percent_columns_are_fractions_shown_in_percent(sedan):
     shown, unit = c.display("anti_squat_RL")
     assert unit == "pct" and shown[c.design_index] == pytest.approx(100 * c["anti_squat_RL"][c.design_index])
     assert c.header("anti_squat_RL") == "anti_squat_RL_pct"
+    assert steer_sweep_units(sedan) == ("", "pct")
     assert 0.2 < c.summary["anti_squat_RL"] < 0.7
     # rear-wheel drive: the undriven front has no traction anti-lift column
     assert "anti_lift_traction_FL" not in parallel_travel(sedan, "front", n=5).columns
@@ -127,3 +127,9 @@ def test_a_sweep_into_the_end_of_travel_warns(sedan):
     assert sorted(str(r.message).split(": ")[1].split(" ")[1] for r in record) == ["(left)", "(right)"]
     with pytest.raises(CamberError, match="cannot reach travel"):
         parallel_travel(sedan, "front", travel=(-0.25, 0.08), n=15)
+
+
+def steer_sweep_units(sedan):
+    from camber.kinematics import steer_sweep
+    c = steer_sweep(sedan, "front", n=5)
+    return c.units["ackermann"], c.display("ackermann")[1]
