@@ -127,6 +127,14 @@ _DW_LINKS = (
     Link("tie_rod", "tie_rod_inner", "tie_rod_outer"),
 )
 
+_LOWER_ARM = Arm("lower_arm", ("lower_front", "lower_rear"), "lower_outer")
+
+
+def _seated(lower: str) -> dict[str, str]:
+    """Spring and damper with their lower ends in ``lower`` and their upper ends on the body."""
+    return {"spring_lower": lower, "spring_upper": "body", "damper_lower": lower, "damper_upper": "body"}
+
+
 _ML_LINKS = tuple(Link(n, f"{n}_inner", f"{n}_outer")
                   for n in ("upper_front", "upper_rear", "lower_front", "lower_rear", "toe_link"))
 
@@ -137,12 +145,10 @@ SUSPENSION_TYPES: dict[str, SuspensionType] = {
         body_points=("upper_front", "upper_rear", "lower_front", "lower_rear", "tie_rod_inner"),
         knuckle_points=("upper_outer", "lower_outer", "tie_rod_outer", "wheel_centre"),
         links=_DW_LINKS,
-        arms=(Arm("upper_arm", ("upper_front", "upper_rear"), "upper_outer"),
-              Arm("lower_arm", ("lower_front", "lower_rear"), "lower_outer")),
+        arms=(Arm("upper_arm", ("upper_front", "upper_rear"), "upper_outer"), _LOWER_ARM),
         kingpin=("lower_outer", "upper_outer"),
         steer_link="tie_rod",
-        default_attachments={"spring_lower": "lower_arm", "spring_upper": "body",
-                             "damper_lower": "lower_arm", "damper_upper": "body"},
+        default_attachments=_seated("lower_arm"),
     ),
     "macpherson": SuspensionType(
         name="macpherson",
@@ -150,12 +156,11 @@ SUSPENSION_TYPES: dict[str, SuspensionType] = {
         body_points=("lower_front", "lower_rear", "tie_rod_inner", "strut_top"),
         knuckle_points=("lower_outer", "tie_rod_outer", "strut_lower", "wheel_centre"),
         links=(_DW_LINKS[2], _DW_LINKS[3], _DW_LINKS[4]),
-        arms=(Arm("lower_arm", ("lower_front", "lower_rear"), "lower_outer"),),
+        arms=(_LOWER_ARM,),
         strut=("strut_top", "strut_lower"),
         kingpin=("lower_outer", "strut_top"),
         steer_link="tie_rod",
-        default_attachments={"spring_lower": "knuckle", "spring_upper": "body",
-                             "damper_lower": "knuckle", "damper_upper": "body"},
+        default_attachments=_seated("knuckle"),
     ),
     "multilink": SuspensionType(
         name="multilink",
@@ -165,8 +170,7 @@ SUSPENSION_TYPES: dict[str, SuspensionType] = {
         links=_ML_LINKS,
         virtual_kingpin=(("lower_front", "lower_rear"), ("upper_front", "upper_rear")),
         steer_link="toe_link",
-        default_attachments={"spring_lower": "knuckle", "spring_upper": "body",
-                             "damper_lower": "knuckle", "damper_upper": "body"},
+        default_attachments=_seated("knuckle"),
     ),
     "double_wishbone_2d": SuspensionType(
         name="double_wishbone_2d",
@@ -177,8 +181,7 @@ SUSPENSION_TYPES: dict[str, SuspensionType] = {
         arms=(Arm("upper_arm", ("upper_inner",), "upper_outer"),
               Arm("lower_arm", ("lower_inner",), "lower_outer")),
         kingpin=("lower_outer", "upper_outer"),
-        default_attachments={"spring_lower": "lower_arm", "spring_upper": "body",
-                             "damper_lower": "lower_arm", "damper_upper": "body"},
+        default_attachments=_seated("lower_arm"),
         planar=True,
     ),
 }
