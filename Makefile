@@ -1,11 +1,14 @@
-# camber: two commands on a fresh machine (Python 3.11+ and a C compiler):
+# camber: two commands on a fresh machine (Python 3.11+, a C compiler and make):
 #   make demo   - create .venv, install camber, run the main job (writes camber-demo/report.md)
-#   make test   - create .venv, install camber with its test extra, run the test suite
+#   make test   - create .venv, install camber with its test extra (pytest, hypothesis, scipy, cmake),
+#                 run the test suite; no test skips itself (CAMBER_ALLOW_SKIPS=1 to allow skips)
+#   make test-ci - the same with CI=true: Hypothesis derandomised (the same examples every run)
+#   make bench  - the speed benchmarks (benchmarks/bench_*.py), each against its baseline
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
 
-.PHONY: demo test bench clean
+.PHONY: demo test test-ci bench clean
 
 $(BIN)/python:
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "camber needs Python 3.11 or newer, found " + sys.version.split()[0])'
@@ -24,7 +27,10 @@ demo: $(VENV)/.installed
 	$(BIN)/camber demo --out camber-demo --force
 
 test: $(VENV)/.installed-test
-	$(BIN)/python -m pytest
+	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/python -m pytest
+
+test-ci: $(VENV)/.installed-test
+	CI=true PATH="$(abspath $(BIN)):$$PATH" $(BIN)/python -m pytest
 
 bench: $(VENV)/.installed-test
 	@for b in benchmarks/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done

@@ -2,14 +2,16 @@
 
 The front door.  ``camber.symbolic`` derives equations with SymPy, ``camber.codegen`` compiles and
 simulates them with CasADi, ``camber.ocp`` builds optimisation problems on them.  The names below
-are re-exported lazily, so ``import camber.symbolic`` never loads CasADi.
+are re-exported lazily, so ``import camber.symbolic`` never loads CasADi.  An overview (the
+README and ``docs/`` hold complete, tested examples)::
 
->>> import camber
->>> model = camber.model("quarter_car")                 # symbolic: M(q) u' = f
->>> cm, hit = camber.compiled("quarter_car")            # CasADi Functions, cached on disk
->>> result = camber.simulate(cm, t, {"z_r": road})      # named time series
->>> tyre = camber.tyre("mf61_example.tir")              # Magic Formula from a .tir file
->>> table = camber.suspension_derivatives("sedan")      # Maalej's suspension derivatives
+    import camber
+    model = camber.model("quarter_car")                 # symbolic: M(q) u' = f
+    cm, hit = camber.compiled("quarter_car")            # CasADi Functions, cached on disk
+    result = camber.simulate(cm, t, {"z_r": road})      # named time series
+    tyre = camber.tyre("mf61_example.tir")              # Magic Formula from a .tir file
+    result = camber.fit("rig.csv", model="mf61", start="mf61_example.tir", out="fitted.tir")
+    table = camber.suspension_derivatives("sedan")      # Maalej's suspension derivatives
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ _EXPORTS = {
     "SimulationResult": "camber.codegen.simulate",
     "road": "camber.codegen",
     "tyre": "camber.tyres",
+    "fit": "camber.fitting",
     "read_tir": "camber.io.tir",
     "compile_tyre": "camber.codegen.tyres",
     "maneuver_inputs": "camber.maneuvers",
@@ -52,3 +55,7 @@ def __getattr__(name: str):
         module = import_module(_EXPORTS[name])
         return getattr(module, name) if name != "road" else import_module("camber.codegen.road")
     raise AttributeError(f"module 'camber' has no attribute '{name}'")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))

@@ -1,15 +1,24 @@
-"""The fit report: data against the fitted model per load and camber, and a summary table."""
+"""The fit report: data against the fitted model per load and camber, and a summary table.
+
+Figures are drawn on :class:`matplotlib.figure.Figure` objects with the shared style of
+:mod:`camber.plot_style` (no pyplot; the matplotlib backend is never touched).
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from camber import plot_style as ps
 from camber.codegen.files import atomic_write
 from camber.ocp.fitting import FitResult, TyreData
 
-__all__ = ["write_report"]
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+__all__ = ["write_report", "stage_figure"]
 
 _SLIP = {"pure_x": "kappa", "pure_y": "alpha", "with_alpha": "kappa", "with_kappa": "kappa", "all": "alpha"}
 
@@ -34,16 +43,88 @@ def _model_values(result: FitResult, data: TyreData, stage) -> np.ndarray:
     return t.forces(*U[:6], outputs=(stage.output,))[stage.output]
 
 
-def write_report(result: FitResult, data: TyreData, out, force: bool = False, written=None) -> Path:
-    """Write ``out/report.md`` and one PNG per stage (data dots, fit lines, one panel per camber,
-    one colour per load)."""
-    import matplotlib
+def stage_figure(result: FitResult, data: TyreData, stage_result) -> Figure:
+    """Data against the fitted model for one stage of a fit, as a :class:`matplotlib.figure.Figure`.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    One panel per camber (up to 6), one colour per load (up to 8): the measured points as dots and
+    the fitted model at the same inputs as a line, against the stage's slip quantity.  Display units
+    of :mod:`camber.plot_style`: slip angle in deg, forces in kN, moments in N m.
 
+    Parameters
+    ----------
+    result : FitResult
+        From :func:`camber.fit`.
+    data : TyreData
+        The data that were fitted.
+    stage_result : StageResult
+        One of ``result.stages``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Per panel, for each load: the data line (``marker="."``, no line) then the model line, both
+        sorted by slip.
+    """
     from camber.ocp.fitting.stages import MF_STAGES
 
+    s = stage_result
+    stage = MF_STAGES.get(s.name)
+    points = stage.points if stage is not None else "all"
+    mask = (stage.select(data.inputs) if stage is not None else np.ones(len(data), bool)) & \
+        np.isfinite(data.outputs.get(s.channel, np.full(len(data), np.nan)))
+    sub = data.select(mask)
+    model = _model_values(result, sub, stage or s)
+    slip = _SLIP[points]
+    x = sub.inputs[slip]
+    xs = ps.to_display(x, "angle") if slip == "alpha" else x
+    kind = "force" if s.channel.startswith("F") else "moment"
+    g = np.round(ps.to_display(sub.column("gamma"), "angle"), 1)
+    fz = sub.inputs["Fz"]
+    cambers = sorted(set(g.tolist()))[:6]
+    loads = sorted(set(np.round(fz, -1).tolist()))[:8]
+    with ps.style():
+        fig = ps.new_figure(len(cambers), 1, width=4.2 * len(cambers), height=3.6)
+        axes = fig.subplots(1, len(cambers), squeeze=False, sharey=True)
+        for ax, cam in zip(axes[0], cambers):
+            for i, load in enumerate(loads):
+                m = (g == cam) & (np.round(fz, -1) == load)
+                if not m.any():
+                    continue
+                order = np.argsort(xs[m])
+                ax.plot(xs[m][order], ps.to_display(sub.outputs[s.channel][m][order], kind), ".", ms=2,
+                        color=f"C{i}", alpha=0.5)
+                ax.plot(xs[m][order], ps.to_display(model[m][order], kind), "-", color=f"C{i}", lw=1,
+                        label=f"Fz {ps.to_display(load, 'force'):.2f} kN")
+            ax.set(title=f"gamma {cam:g} deg",
+                   xlabel=ps.axis_label(slip, "angle") if slip == "alpha" else f"{slip} [-]")
+        axes[0, 0].set_ylabel(ps.axis_label(s.channel, kind))
+        axes[0, -1].legend()
+        fig.suptitle(f"{result.model} stage {s.name}: {s.channel}, RMSE {s.rmse:.3g} "
+                     f"{'N' if kind == 'force' else 'N m'}")
+    return fig
+
+
+def write_report(result: FitResult, data: TyreData, out, force: bool = False, written=None) -> Path:
+    """Write ``out/report.md`` and one PNG per stage (:func:`stage_figure`).
+
+    Parameters
+    ----------
+    result : FitResult
+        From :func:`camber.fit`.
+    data : TyreData
+        The data that were fitted.
+    out : str or Path
+        Directory (created if needed).
+    force : bool
+        Replace an existing ``report.md``.
+    written : str or Path, optional
+        The fitted file already written, named in the report.
+
+    Returns
+    -------
+    Path
+        ``out/report.md``.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     lines = [f"# Fit report: {result.model}", "",
@@ -52,38 +133,7 @@ def write_report(result: FitResult, data: TyreData, out, force: bool = False, wr
              result.table(), ""]
     lines += [f"- note: {n}" for n in result.notes]
     for s in result.stages:
-        stage = MF_STAGES.get(s.name)
-        points = stage.points if stage is not None else "all"
-        mask = (stage.select(data.inputs) if stage is not None else np.ones(len(data), bool)) & \
-            np.isfinite(data.outputs.get(s.channel, np.full(len(data), np.nan)))
-        sub = data.select(mask)
-        model = _model_values(result, sub, stage or s)
-        slip = _SLIP[points]
-        x = sub.inputs[slip]
-        xs = np.degrees(x) if slip == "alpha" else x
-        g = np.round(np.degrees(sub.column("gamma")), 1)
-        fz = sub.inputs["Fz"]
-        cambers = sorted(set(g.tolist()))[:6]
-        fig, axes = plt.subplots(1, len(cambers), figsize=(4.2 * len(cambers), 3.6), squeeze=False, sharey=True)
-        loads = sorted(set(np.round(fz, -1).tolist()))[:8]
-        for ax, cam in zip(axes[0], cambers):
-            for i, load in enumerate(loads):
-                m = (g == cam) & (np.round(fz, -1) == load)
-                if not m.any():
-                    continue
-                order = np.argsort(xs[m])
-                ax.plot(xs[m][order], sub.outputs[s.channel][m][order], ".", ms=2, color=f"C{i}", alpha=0.5)
-                ax.plot(xs[m][order], model[m][order], "-", color=f"C{i}", lw=1, label=f"Fz {load:.0f} N")
-            ax.set(title=f"gamma {cam:g} deg", xlabel=f"{slip} [{'deg' if slip == 'alpha' else '-'}]")
-            ax.grid(alpha=0.3)
-        axes[0, 0].set_ylabel(f"{s.channel} [{'N' if s.channel.startswith('F') else 'N m'}]")
-        axes[0, -1].legend(fontsize=7)
-        fig.suptitle(f"{result.model} stage {s.name}: {s.channel}, RMSE {s.rmse:.3g}")
-        fig.tight_layout()
-        png = out / f"fit_{s.name}.png"
-        with atomic_write(png, "wb", force=True) as fh:
-            fig.savefig(fh, format="png", dpi=90)
-        plt.close(fig)
+        png = ps.save_png(stage_figure(result, data, s), out / f"fit_{s.name}.png", force=True, dpi=90)
         lines += ["", f"## Stage {s.name}: {s.channel}", "", s.line(), "", f"![{s.name}]({png.name})", "",
                   "| Fz [N] | gamma [deg] | points | RMSE |", "|---|---|---|---|"]
         lines += [f"| {gr['Fz']:.0f} | {np.degrees(gr['gamma']):.1f} | {gr['n']} | {gr['rmse']:.4g} |" for gr in s.groups]

@@ -16,6 +16,8 @@ Conventions of the figures
   ``toe [deg] (toe-in +)``; the conventions are those of :mod:`camber.kinematics` (ISO 8855).
 * The design position is marked by thin lines through zero of the sweep variable.
 
+Figures are :class:`matplotlib.figure.Figure` objects in the shared style of :mod:`camber.plot_style`
+(no pyplot; the matplotlib backend is never touched); :func:`curve_figures` returns them.
 Files are written atomically (a temporary file in the same directory, then ``os.replace``) and
 never replace an existing file unless ``force``; every name is checked before the first is written.
 """
@@ -27,13 +29,14 @@ from pathlib import Path
 
 import numpy as np
 
-from camber.codegen.files import atomic_write, check_writable
+from camber import plot_style as ps
+from camber.codegen.files import check_writable
 from camber.kinematics import KinematicsCurves
 from camber.symbolic.errors import CamberError
 from camber.symbolic.kinematics.derivatives import SuspensionDerivatives
 from camber.symbolic.kinematics.geometry import WHEELS
 
-__all__ = ["plot_curves", "figure_files", "plot_derivative_table", "summary_table", "derivative_table_text",
+__all__ = ["plot_curves", "curve_figures", "figure_files", "plot_derivative_table", "derivative_table_figure", "summary_table", "derivative_table_text",
            "GROUPS", "LABELS", "ACKERMANN_MIN_STEER_DEG"]
 
 #: Axis label (with the sign convention) of each quantity; units are added from the curves.
@@ -185,9 +188,65 @@ def _outer_inner(ax, curves: KinematicsCurves, wheels, ideal_ratio: float | None
     ax.set(xlabel="inner wheel steer [deg]", ylabel="outer wheel steer [deg]")
 
 
+def curve_figures(curves: KinematicsCurves, sweep_axis: str = "x", geometry=None) -> dict:
+    """The figures of a kinematics sweep as :class:`matplotlib.figure.Figure` objects, by group.
+
+    Parameters
+    ----------
+    curves : KinematicsCurves
+        From :func:`~camber.kinematics.parallel_travel`, :func:`~camber.kinematics.opposite_travel`
+        or :func:`~camber.kinematics.steer_sweep`.
+    sweep_axis : {"x", "y"}
+        Axis of the sweep variable in every panel (default horizontal).
+    geometry : VehicleGeometry, optional
+        With both axles, the steering figure also shows the ideal Ackermann curve.
+
+    Returns
+    -------
+    dict of str to matplotlib.figure.Figure
+        Keyed by the group key of :data:`GROUPS` (``"camber_toe"``, ``"caster_kpi"``, ...), in
+        :data:`GROUPS` order; groups without data are left out.  Line data are in the display units
+        of :meth:`KinematicsCurves.display` (mm, deg), per-wheel lines labelled ``"FL (left)"``,
+        ``"FR (right)"``.
+    """
+    if curves.analysis not in GROUPS:
+        raise CamberError(f"plot_curves: no figures for analysis '{curves.analysis}'; valid: {', '.join(GROUPS)}")
+    if sweep_axis not in ("x", "y"):
+        raise CamberError(f"plot_curves: sweep_axis must be 'x' or 'y', got {sweep_axis!r}")
+    wheels = _wheels(curves)
+    ideal_ratio = None
+    if geometry is not None and {"front", "rear"} <= set(geometry.axles):
+        ideal_ratio = geometry.track(curves.axle) / geometry.wheelbase
+    x, xlabel = _sweep(curves)
+    name = curves.source.split(" (")[0] or "geometry"
+    figures = {}
+    with ps.style():
+        for key, title, panels in GROUPS[curves.analysis]:
+            present = _panels(curves, panels, wheels)
+            if not present:
+                continue
+            cols = len(present) if len(present) <= 3 else (len(present) + 1) // 2
+            rows = (len(present) + cols - 1) // cols
+            fig = ps.new_figure(cols, rows, width=4.6 * cols, height=3.9 * rows + 0.3)
+            axes = fig.subplots(rows, cols, squeeze=False).ravel()
+            for ax in axes[len(present):]:
+                ax.set_visible(False)
+            for ax, quantities in zip(axes, present):
+                if quantities == ("_outer_inner",):
+                    _outer_inner(ax, curves, wheels, ideal_ratio)
+                else:
+                    _draw(ax, curves, x, xlabel, quantities, wheels, sweep_axis)
+                ax.legend()
+            heading = f"{name}: {curves.analysis}, {curves.axle} axle: {title}"
+            fig.suptitle(heading if cols > 1 else heading.replace(": " + title, ":\n" + title),
+                         fontsize=12 if cols > 1 else 10)
+            figures[key] = fig
+    return figures
+
+
 def plot_curves(curves: KinematicsCurves, out_dir: str | Path, force: bool = False, prefix: str | None = None,
-                sweep_axis: str = "x", geometry=None, dpi: int = 100) -> list[Path]:
-    """Write the figures of a kinematics sweep as PNG files into ``out_dir``.
+                sweep_axis: str = "x", geometry=None, dpi: int = ps.DPI) -> list[Path]:
+    """Write the figures of a kinematics sweep (:func:`curve_figures`) as PNG files into ``out_dir``.
 
     Parameters
     ----------
@@ -205,6 +264,8 @@ def plot_curves(curves: KinematicsCurves, out_dir: str | Path, force: bool = Fal
         Axis of the sweep variable in every panel (default horizontal).
     geometry : VehicleGeometry, optional
         With both axles, the steering figure also shows the ideal Ackermann curve.
+    dpi : int
+        Resolution of the PNG files [dots per inch].
 
     Returns
     -------
@@ -215,48 +276,15 @@ def plot_curves(curves: KinematicsCurves, out_dir: str | Path, force: bool = Fal
         raise CamberError(f"plot_curves: no figures for analysis '{curves.analysis}'; valid: {', '.join(GROUPS)}")
     if sweep_axis not in ("x", "y"):
         raise CamberError(f"plot_curves: sweep_axis must be 'x' or 'y', got {sweep_axis!r}")
-    from matplotlib.figure import Figure
-
     out = Path(out_dir)
     wheels = _wheels(curves)
     p = _prefix(curves.analysis, curves.axle, prefix)
-    ideal_ratio = None
-    if geometry is not None and {"front", "rear"} <= set(geometry.axles):
-        ideal_ratio = geometry.track(curves.axle) / geometry.wheelbase
-
-    jobs = []
-    for key, title, panels in GROUPS[curves.analysis]:
-        present = _panels(curves, panels, wheels)
-        if present:
-            jobs.append((out / f"{p}_{key}.png", title, present))
-    for path, _, _ in jobs:                                  # refuse before writing anything
-        check_writable(path, force)
-
-    x, xlabel = _sweep(curves)
-    name = curves.source.split(" (")[0] or "geometry"
-    written = []
-    for path, title, panels in jobs:
-        cols = len(panels) if len(panels) <= 3 else (len(panels) + 1) // 2
-        rows = (len(panels) + cols - 1) // cols
-        fig = Figure(figsize=(4.6 * cols, 3.9 * rows + 0.3))
-        axes = fig.subplots(rows, cols, squeeze=False).ravel()
-        for ax in axes[len(panels):]:
-            ax.set_visible(False)
-        for ax, quantities in zip(axes, panels):
-            if quantities == ("_outer_inner",):
-                _outer_inner(ax, curves, wheels, ideal_ratio)
-            else:
-                _draw(ax, curves, x, xlabel, quantities, wheels, sweep_axis)
-            ax.grid(alpha=0.3)
-            ax.legend(fontsize=7)
-        heading = f"{name}: {curves.analysis}, {curves.axle} axle: {title}"
-        fig.suptitle(heading if cols > 1 else heading.replace(": " + title, ":\n" + title),
-                     fontsize=12 if cols > 1 else 10)
-        fig.tight_layout()
-        with atomic_write(path, "wb", force=force) as fh:
-            fig.savefig(fh, format="png", dpi=dpi)
-        written.append(path)
-    return written
+    keys = [key for key, _, panels in GROUPS[curves.analysis] if _panels(curves, panels, wheels)]
+    for key in keys:                                         # refuse before writing anything
+        check_writable(out / f"{p}_{key}.png", force)
+    figures = curve_figures(curves, sweep_axis=sweep_axis, geometry=geometry)
+    out.mkdir(parents=True, exist_ok=True)
+    return [ps.save_png(figures[key], out / f"{p}_{key}.png", force=force, dpi=dpi) for key in keys]
 
 
 def _draw(ax, curves, x, xlabel, quantities, wheels, sweep_axis) -> None:
@@ -383,16 +411,14 @@ def derivative_table_text(table: SuspensionDerivatives) -> str:
     return "\n".join(lines)
 
 
-def plot_derivative_table(table: SuspensionDerivatives, path: str | Path, force: bool = False,
-                          dpi: int = 100) -> Path:
-    """A heat map of a derivative table: rows d quantity / d mode, columns wheels (SI values written in).
+def derivative_table_figure(table: SuspensionDerivatives):
+    """A heat map of a derivative table as a :class:`matplotlib.figure.Figure` (see :func:`plot_derivative_table`).
 
-    The colour of a cell is its value relative to the largest magnitude in its row (the rows
-    have different units), blue negative, red positive.
+    Parameters
+    ----------
+    table : SuspensionDerivatives
+        From :func:`camber.kinematics.suspension_derivatives`.
     """
-    from matplotlib.figure import Figure
-
-    path = check_writable(path, force)
     rows = table.rows()
     if not rows:
         raise CamberError(f"{table.source}: the derivative table is empty")
@@ -401,18 +427,28 @@ def plot_derivative_table(table: SuspensionDerivatives, path: str | Path, force:
     scale = np.nanmax(np.abs(values), axis=1, keepdims=True)
     with np.errstate(divide="ignore", invalid="ignore"):
         rel = np.where(scale > 1e-12, values / scale, 0.0)
-    fig = Figure(figsize=(1.3 * len(wheels) + 2.6, 0.28 * len(rows) + 1.2))
-    ax = fig.subplots()
-    ax.imshow(rel, cmap="coolwarm", vmin=-1, vmax=1, aspect="auto")
-    for i in range(len(rows)):
-        for j in range(len(wheels)):
-            if math.isfinite(values[i, j]):
-                ax.text(j, i, f"{values[i, j]:.3g}", ha="center", va="center", fontsize=7)
-    ax.set_xticks(range(len(wheels)), wheels)
-    ax.set_yticks(range(len(rows)), [f"{n} [{u or '-'}]" for n, u, _ in rows], fontsize=7)
-    ax.xaxis.tick_top()
-    ax.set_title("suspension derivatives (SI, ISO 8855)", fontsize=9)
-    fig.tight_layout()
-    with atomic_write(path, "wb", force=force) as fh:
-        fig.savefig(fh, format="png", dpi=dpi)
-    return path
+    with ps.style():
+        fig = ps.new_figure(width=1.3 * len(wheels) + 2.6, height=0.28 * len(rows) + 1.2)
+        ax = fig.subplots()
+        ax.grid(False)
+        ax.imshow(rel, cmap="coolwarm", vmin=-1, vmax=1, aspect="auto")
+        for i in range(len(rows)):
+            for j in range(len(wheels)):
+                if math.isfinite(values[i, j]):
+                    ax.text(j, i, f"{values[i, j]:.3g}", ha="center", va="center", fontsize=7)
+        ax.set_xticks(range(len(wheels)), wheels)
+        ax.set_yticks(range(len(rows)), [f"{n} [{u or '-'}]" for n, u, _ in rows], fontsize=7)
+        ax.xaxis.tick_top()
+        ax.set_title("suspension derivatives (SI, ISO 8855)", fontsize=9)
+    return fig
+
+
+def plot_derivative_table(table: SuspensionDerivatives, path: str | Path, force: bool = False,
+                          dpi: int = ps.DPI) -> Path:
+    """A heat map of a derivative table: rows d quantity / d mode, columns wheels (SI values written in).
+
+    The colour of a cell is its value relative to the largest magnitude in its row (the rows
+    have different units), blue negative, red positive.
+    """
+    path = check_writable(path, force)
+    return ps.save_png(derivative_table_figure(table), path, force=force, dpi=dpi)

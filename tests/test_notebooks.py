@@ -1,12 +1,12 @@
-"""Every tutorial notebook runs top to bottom (code cells executed in order in one namespace)."""
+"""Every tutorial notebook runs top to bottom (code cells executed in order in one namespace).
+
+matplotlib's backend is Agg for the whole suite (tests/conftest.py).
+"""
 
 import json
 from pathlib import Path
 
-import matplotlib
 import pytest
-
-matplotlib.use("Agg")
 
 NOTEBOOKS = sorted((Path(__file__).parent.parent / "notebooks").glob("*.ipynb"))
 

@@ -10,6 +10,8 @@ kind of car each file describes.  maalej_2d must reproduce the digest's 2-D deri
 from __future__ import annotations
 
 import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -246,3 +248,212 @@ def test_right_corner_mirrors_left(susp, curves, derivs, name):
         d = derivs[name]
         for (q, m), v in d.values[l].items():
             assert d.get(q, m, r) == pytest.approx(_Q_MIRROR[q] * _M_MIRROR[m] * v, abs=1e-10), (q, m)
+
+
+# ---------------------------------------------------------- documented values, to the digits documented
+#
+# Every number camber/data/geometry/README.md quotes for the bundled files, pinned to the digits it is
+# written with: |computed - documented| <= half a unit in the documented last digit.  Each row names the
+# README text it comes from, and that text must be in the README, so the two cannot drift apart.
+
+README = (Path(__file__).resolve().parents[2] / "camber" / "data" / "geometry" / "README.md").read_text()
+
+
+def _end(c, column, end):
+    v = c.display(column)[0]
+    return float(v[0] if end == "first" else v[-1])
+
+
+def _arm_length(susp, axle, arm):
+    """A wishbone's length [mm]: distance of its ball joint from the line through its two body pivots."""
+    pts = susp.geometry.axle(axle).left.points
+    a, b, p = (np.asarray(pts[f"{arm}_{k}"], float) for k in ("front", "rear", "outer"))
+    u = (b - a) / np.linalg.norm(b - a)
+    v = p - a
+    return 1e3 * float(np.linalg.norm(v - np.dot(v, u) * u))
+
+
+def _rack_gain_deg_per_mm(c, wheel):
+    return abs(float(c[f"rack_gain_{wheel}"][len(c[f"rack_gain_{wheel}"]) // 2])) * DEG / 1e3
+
+
+def _camber_curve(c, column, fn):
+    return float(fn(c.display(column)[0]))
+
+
+def _max_abs_toe_change(c, column, within_mm):
+    x, toe = c.display(c.x)[0], c.display(column)[0]
+    return float(np.max(np.abs(toe[np.abs(x) <= within_mm] - design(c, column))))
+
+
+#: (README text, documented value, function of (curves, susp) giving the computed value in the same units)
+_P = ("sedan", "front", "parallel")
+_R = ("sedan", "rear", "parallel")
+_S = ("sedan", "front", "steer")
+_M = ("macpherson", "front", "parallel")
+_MS = ("macpherson", "front", "steer")
+_MR = ("macpherson", "rear", "parallel")
+_2D = ("maalej_2d", "front", "parallel")
+DOCUMENTED = [
+    # vehicle data
+    ("| wheelbase | 2800 mm | 2600 mm |", "2800", lambda c, s: 1e3 * s["sedan"].geometry.wheelbase),
+    ("| wheelbase | 2800 mm | 2600 mm |", "2600", lambda c, s: 1e3 * s["macpherson"].geometry.wheelbase),
+    ("| 1579 / 1583 mm | 1505 / 1500 mm |", "1579", lambda c, s: 1e3 * s["sedan"].geometry.track("front")),
+    ("| 1579 / 1583 mm | 1505 / 1500 mm |", "1583", lambda c, s: 1e3 * s["sedan"].geometry.track("rear")),
+    ("| 1579 / 1583 mm | 1505 / 1500 mm |", "1505", lambda c, s: 1e3 * s["macpherson"].geometry.track("front")),
+    ("| 1579 / 1583 mm | 1505 / 1500 mm |", "1500", lambda c, s: 1e3 * s["macpherson"].geometry.track("rear")),
+    ("| loaded radius | 310 mm | 300 mm |", "310", lambda c, s: 1e3 * s["sedan"].geometry.axle("front").left.wheel_radius),
+    ("| loaded radius | 310 mm | 300 mm |", "300",
+     lambda c, s: 1e3 * s["macpherson"].geometry.axle("front").left.wheel_radius),
+    ("x = -1260 mm (55/45 front/rear), h = 540 mm", "-1260", lambda c, s: 1e3 * s["sedan"].geometry.cg[0]),
+    ("x = -1260 mm (55/45 front/rear), h = 540 mm", "55",
+     lambda c, s: 100 * (1 + s["sedan"].geometry.cg[0] / s["sedan"].geometry.wheelbase)),
+    ("x = -1260 mm (55/45 front/rear), h = 540 mm", "540", lambda c, s: 1e3 * s["sedan"].geometry.cg[2]),
+    ("x = -1015 mm (61/39), h = 530 mm", "-1015", lambda c, s: 1e3 * s["macpherson"].geometry.cg[0]),
+    ("x = -1015 mm (61/39), h = 530 mm", "61",
+     lambda c, s: 100 * (1 + s["macpherson"].geometry.cg[0] / s["macpherson"].geometry.wheelbase)),
+    ("x = -1015 mm (61/39), h = 530 mm", "530", lambda c, s: 1e3 * s["macpherson"].geometry.cg[2]),
+    ("| brake front fraction | 0.67 | 0.70 |", "0.67", lambda c, s: s["sedan"].geometry.brake_front_fraction),
+    ("| brake front fraction | 0.67 | 0.70 |", "0.70", lambda c, s: s["macpherson"].geometry.brake_front_fraction),
+    ("| 57 N/mm, 5600 N | 24 N/mm, 3550 N |", "57", lambda c, s: 1e-3 * s["sedan"].geometry.axle("front").left.spring_rate),
+    ("| 57 N/mm, 5600 N | 24 N/mm, 3550 N |", "5600", lambda c, s: s["sedan"].geometry.axle("front").left.spring_preload),
+    ("| 57 N/mm, 5600 N | 24 N/mm, 3550 N |", "24",
+     lambda c, s: 1e-3 * s["macpherson"].geometry.axle("front").left.spring_rate),
+    ("| 57 N/mm, 5600 N | 24 N/mm, 3550 N |", "3550",
+     lambda c, s: s["macpherson"].geometry.axle("front").left.spring_preload),
+    ("| 60 N/mm, 4550 N | 40 N/mm, 3150 N |", "60", lambda c, s: 1e-3 * s["sedan"].geometry.axle("rear").left.spring_rate),
+    ("| 60 N/mm, 4550 N | 40 N/mm, 3150 N |", "4550", lambda c, s: s["sedan"].geometry.axle("rear").left.spring_preload),
+    ("| 60 N/mm, 4550 N | 40 N/mm, 3150 N |", "40",
+     lambda c, s: 1e-3 * s["macpherson"].geometry.axle("rear").left.spring_rate),
+    ("| 60 N/mm, 4550 N | 40 N/mm, 3150 N |", "3150",
+     lambda c, s: s["macpherson"].geometry.axle("rear").left.spring_preload),
+    # sedan front
+    ("Upper arm 232 mm, lower arm 381 mm", "232", lambda c, s: _arm_length(s["sedan"], "front", "upper")),
+    ("Upper arm 232 mm, lower arm 381 mm", "381", lambda c, s: _arm_length(s["sedan"], "front", "lower")),
+    ("| static camber / toe | -0.80 deg / +0.05 deg |", "-0.80", lambda c, s: design(c[_P], "camber_FL")),
+    ("| static camber / toe | -0.80 deg / +0.05 deg |", "0.05", lambda c, s: design(c[_P], "toe_FL")),
+    ("| camber change at +80 mm / -80 mm | -2.01 / +0.64 deg |", "-2.01", lambda c, s: change(c[_P], "camber_FL", 80)),
+    ("| camber change at +80 mm / -80 mm | -2.01 / +0.64 deg |", "0.64", lambda c, s: change(c[_P], "camber_FL", -80)),
+    ("| camber gain at design | -0.0166 deg/mm |", "-0.0166", lambda c, s: design(c[_P], "camber_gain_FL") / 1e3),
+    ("within +-0.001 deg (+0.045 / -0.031 deg at +-80 mm)", "0.045", lambda c, s: change(c[_P], "toe_FL", 80)),
+    ("within +-0.001 deg (+0.045 / -0.031 deg at +-80 mm)", "-0.031", lambda c, s: change(c[_P], "toe_FL", -80)),
+    ("| KPI | 11.0 deg | 8 ... 13 |", "11.0", lambda c, s: design(c[_P], "kpi_FL")),
+    ("| caster | 5.0 deg | 3 ... 7 |", "5.0", lambda c, s: design(c[_P], "caster_FL")),
+    ("| scrub radius | +22.0 mm |", "22.0", lambda c, s: design(c[_P], "scrub_radius_FL")),
+    ("| mechanical trail | +22.3 mm |", "22.3", lambda c, s: design(c[_P], "trail_FL")),
+    ("| roll-centre height | 90 mm | 40 ... 120 |", "90", lambda c, s: design(c[_P], "roll_centre_height")),
+    ("| front-view instant centre | y = -2658 mm, z = 393 mm", "-2658", lambda c, s: design(c[_P], "ic_y_FL")),
+    ("| front-view instant centre | y = -2658 mm, z = 393 mm", "393", lambda c, s: design(c[_P], "ic_z_FL")),
+    ("(about 3.4 m inboard of the wheel)", "3.4", lambda c, s: (
+        0.5 * s["sedan"].geometry.track("front") - c[_P]["ic_y_FL"][len(c[_P]["ic_y_FL"]) // 2])),
+    ("| spring (= damper) motion ratio | 0.675 (0.665 ... 0.691 over +-80 mm)", "0.675",
+     lambda c, s: design(c[_P], "spring_motion_ratio_FL")),
+    ("| spring (= damper) motion ratio | 0.675 (0.665 ... 0.691 over +-80 mm)", "0.665",
+     lambda c, s: _camber_curve(c[_P], "spring_motion_ratio_FL", np.min)),
+    ("| spring (= damper) motion ratio | 0.675 (0.665 ... 0.691 over +-80 mm)", "0.691",
+     lambda c, s: _camber_curve(c[_P], "spring_motion_ratio_FL", np.max)),
+    ("| wheel rate | 25.2 N/mm |", "25.2", lambda c, s: design(c[_P], "wheel_rate_FL")),
+    ("| anti-dive | 15.2 % |", "15.2", lambda c, s: design(c[_P], "anti_dive_FL")),
+    ("| +38.6 / -30.9 deg (inner / outer wheel); 0.52 deg per mm", "38.6", lambda c, s: _end(c[_S], "steer_FL", "first")),
+    ("| +38.6 / -30.9 deg (inner / outer wheel); 0.52 deg per mm", "-30.9", lambda c, s: _end(c[_S], "steer_FL", "last")),
+    ("| +38.6 / -30.9 deg (inner / outer wheel); 0.52 deg per mm", "0.52", lambda c, s: _rack_gain_deg_per_mm(c[_S], "FL")),
+    ("| Ackermann | 48 % (15 mm rack) ... 80 % (60 mm rack) |", "48", lambda c, s: at(c[_S], "ackermann", 15)),
+    ("| Ackermann | 48 % (15 mm rack) ... 80 % (60 mm rack) |", "80", lambda c, s: at(c[_S], "ackermann", 60)),
+    # sedan rear
+    ("| static camber / toe | -1.20 deg / +0.15 deg |", "-1.20", lambda c, s: design(c[_R], "camber_RL")),
+    ("| static camber / toe | -1.20 deg / +0.15 deg |", "0.15", lambda c, s: design(c[_R], "toe_RL")),
+    ("| camber change at +80 mm / -80 mm | -1.99 / +0.85 deg |", "-1.99", lambda c, s: change(c[_R], "camber_RL", 80)),
+    ("| camber change at +80 mm / -80 mm | -1.99 / +0.85 deg |", "0.85", lambda c, s: change(c[_R], "camber_RL", -80)),
+    ("| toe change at +30 mm / -30 mm | +0.037 / -0.038 deg", "0.037", lambda c, s: change(c[_R], "toe_RL", 30)),
+    ("| toe change at +30 mm / -30 mm | +0.037 / -0.038 deg", "-0.038", lambda c, s: change(c[_R], "toe_RL", -30)),
+    ("| roll-centre height | 120 mm | 80 ... 180 |", "120", lambda c, s: design(c[_R], "roll_centre_height")),
+    ("| spring motion ratio / damper motion ratio | 0.682 / 0.961 |", "0.682",
+     lambda c, s: design(c[_R], "spring_motion_ratio_RL")),
+    ("| spring motion ratio / damper motion ratio | 0.682 / 0.961 |", "0.961",
+     lambda c, s: design(c[_R], "damper_motion_ratio_RL")),
+    ("| wheel rate | 28.1 N/mm |", "28.1", lambda c, s: design(c[_R], "wheel_rate_RL")),
+    ("| anti-squat / anti-lift (braking) | 40.0 % / 11.9 % |", "40.0", lambda c, s: design(c[_R], "anti_squat_RL")),
+    ("| anti-squat / anti-lift (braking) | 40.0 % / 11.9 % |", "11.9", lambda c, s: design(c[_R], "anti_lift_braking_RL")),
+    ("| 7.0 deg, -1.7 deg, -50 mm, -58 mm |", "7.0", lambda c, s: design(c[_R], "kpi_RL")),
+    ("| 7.0 deg, -1.7 deg, -50 mm, -58 mm |", "-1.7", lambda c, s: design(c[_R], "caster_RL")),
+    ("| 7.0 deg, -1.7 deg, -50 mm, -58 mm |", "-50", lambda c, s: design(c[_R], "scrub_radius_RL")),
+    ("| 7.0 deg, -1.7 deg, -50 mm, -58 mm |", "-58", lambda c, s: design(c[_R], "trail_RL")),
+    # macpherson front
+    ("| static camber / toe | -0.50 deg / +0.05 deg |", "-0.50", lambda c, s: design(c[_M], "camber_FL")),
+    ("| static camber / toe | -0.50 deg / +0.05 deg |", "0.05", lambda c, s: design(c[_M], "toe_FL")),
+    ("| camber change at +80 mm / -80 mm | -1.22 / +2.39 deg |", "-1.22", lambda c, s: change(c[_M], "camber_FL", 80)),
+    ("| camber change at +80 mm / -80 mm | -1.22 / +2.39 deg |", "2.39", lambda c, s: change(c[_M], "camber_FL", -80)),
+    ("within +-0.002 deg (-0.11 / +0.11 deg at +-80 mm)", "-0.11", lambda c, s: change(c[_M], "toe_FL", 80)),
+    ("within +-0.002 deg (-0.11 / +0.11 deg at +-80 mm)", "0.11", lambda c, s: change(c[_M], "toe_FL", -80)),
+    ("| KPI | 13.0 deg | 11 ... 15 |", "13.0", lambda c, s: design(c[_M], "kpi_FL")),
+    ("| caster | 4.0 deg | 2 ... 6 |", "4.0", lambda c, s: design(c[_M], "caster_FL")),
+    ("| scrub radius | +9.9 mm |", "9.9", lambda c, s: design(c[_M], "scrub_radius_FL")),
+    ("| mechanical trail | +16.3 mm |", "16.3", lambda c, s: design(c[_M], "trail_FL")),
+    ("| roll-centre height | 80 mm | 30 ... 120 |", "80", lambda c, s: design(c[_M], "roll_centre_height")),
+    ("| spring (= damper) motion ratio | 0.945 (0.90 ... 1.01 over +-80 mm)", "0.945",
+     lambda c, s: design(c[_M], "spring_motion_ratio_FL")),
+    ("| spring (= damper) motion ratio | 0.945 (0.90 ... 1.01 over +-80 mm)", "0.90",
+     lambda c, s: _camber_curve(c[_M], "spring_motion_ratio_FL", np.min)),
+    ("| spring (= damper) motion ratio | 0.945 (0.90 ... 1.01 over +-80 mm)", "1.01",
+     lambda c, s: _camber_curve(c[_M], "spring_motion_ratio_FL", np.max)),
+    ("| anti-dive / anti-lift (traction) | 11.0 % / -2.0 % |", "11.0", lambda c, s: design(c[_M], "anti_dive_FL")),
+    ("| anti-dive / anti-lift (traction) | 11.0 % / -2.0 % |", "-2.0", lambda c, s: design(c[_M], "anti_lift_traction_FL")),
+    ("| +34.0 / -29.3 deg (inner / outer wheel); 0.49 deg per mm", "34.0", lambda c, s: _end(c[_MS], "steer_FL", "first")),
+    ("| +34.0 / -29.3 deg (inner / outer wheel); 0.49 deg per mm", "-29.3", lambda c, s: _end(c[_MS], "steer_FL", "last")),
+    ("| +34.0 / -29.3 deg (inner / outer wheel); 0.49 deg per mm", "0.49", lambda c, s: _rack_gain_deg_per_mm(c[_MS], "FL")),
+    ("| Ackermann | 37 % (15 mm rack) ... 59 % (60 mm rack) |", "37", lambda c, s: at(c[_MS], "ackermann", 15)),
+    ("| Ackermann | 37 % (15 mm rack) ... 59 % (60 mm rack) |", "59", lambda c, s: at(c[_MS], "ackermann", 60)),
+    # macpherson rear
+    ("camber -1.0 deg (-2.0 deg change at +80 mm)", "-1.0", lambda c, s: design(c[_MR], "camber_RL")),
+    ("camber -1.0 deg (-2.0 deg change at +80 mm)", "-2.0", lambda c, s: change(c[_MR], "camber_RL", 80)),
+    ("toe-in +0.03 deg at +30 mm, roll centre 110 mm", "0.03", lambda c, s: change(c[_MR], "toe_RL", 30)),
+    ("toe-in +0.03 deg at +30 mm, roll centre 110 mm", "110", lambda c, s: design(c[_MR], "roll_centre_height")),
+    ("spring motion ratio 0.685, anti-lift in braking\n14 %", "0.685", lambda c, s: design(c[_MR], "spring_motion_ratio_RL")),
+    ("spring motion ratio 0.685, anti-lift in braking\n14 %", "14", lambda c, s: design(c[_MR], "anti_lift_braking_RL")),
+    # maalej_2d
+    ("design camber gain +0.082 rad/m (+0.0021 rad/in)", "0.082",
+     lambda c, s: float(c[_2D]["camber_gain_FL"][len(c[_2D]["camber_gain_FL"]) // 2])),
+    ("design camber gain +0.082 rad/m (+0.0021 rad/in)", "0.0021",
+     lambda c, s: float(c[_2D]["camber_gain_FL"][len(c[_2D]["camber_gain_FL"]) // 2]) * IN),
+    ("KPI 8.1 deg, scrub radius 40 mm (1.57 in), roll centre 35 mm (1.38 in)", "8.1", lambda c, s: design(c[_2D], "kpi_FL")),
+    ("KPI 8.1 deg, scrub radius 40 mm (1.57 in), roll centre 35 mm (1.38 in)", "40",
+     lambda c, s: design(c[_2D], "scrub_radius_FL")),
+    ("KPI 8.1 deg, scrub radius 40 mm (1.57 in), roll centre 35 mm (1.38 in)", "1.57",
+     lambda c, s: design(c[_2D], "scrub_radius_FL") / 25.4),
+    ("KPI 8.1 deg, scrub radius 40 mm (1.57 in), roll centre 35 mm (1.38 in)", "35",
+     lambda c, s: design(c[_2D], "roll_centre_height")),
+    ("KPI 8.1 deg, scrub radius 40 mm (1.57 in), roll centre 35 mm (1.38 in)", "1.38",
+     lambda c, s: design(c[_2D], "roll_centre_height") / 25.4),
+    ("* spring motion ratio 0.592.", "0.592", lambda c, s: design(c[_2D], "spring_motion_ratio_FL")),
+]
+
+#: the "camber FL" column of the README's Maalej 2-D table (in and rad), to its digits
+MAALEJ_2D_CAMBER_COLUMN = {("y", "bounce"): "-0.0510417", ("y", "roll"): "18.621875", ("camber", "bounce"): "0.0020833",
+                           ("camber", "roll"): "1.056250", ("spring", "bounce"): "0.5923870",
+                           ("spring", "roll"): "15.994448"}
+
+
+def _half_unit(text: str) -> float:
+    return 0.5 * 10.0 ** -(len(text.split(".")[1]) if "." in text else 0)
+
+
+def test_documented_rows_are_in_the_readme():
+    for snippet, value, _ in DOCUMENTED:
+        assert snippet in README, f"camber/data/geometry/README.md no longer says: {snippet!r}"
+        assert re.search(rf"(?<![\d.]){re.escape(value.lstrip('-'))}(?![\d])", snippet), (snippet, value)
+
+
+@pytest.mark.parametrize("row", range(len(DOCUMENTED)), ids=lambda i: f"{i:02d}-{DOCUMENTED[i][1]}")
+def test_documented_design_values_to_their_digits(curves, susp, row):
+    snippet, value, compute = DOCUMENTED[row]
+    got = compute(curves, susp)
+    assert abs(got - float(value)) <= _half_unit(value) * (1 + 1e-9), \
+        f"README says {value} ({snippet!r}); camber computes {got:.6g}"
+
+
+def test_maalej_2d_table_camber_column_to_its_digits(derivs):
+    d = derivs["maalej_2d"]
+    for (q, m), text in MAALEJ_2D_CAMBER_COLUMN.items():
+        row = [line for line in README.splitlines() if line.startswith(f"| d{q}/d{m} |")]
+        assert row and row[0].rstrip(" |").endswith(text), (q, m, row)
+        assert abs(_inches(q, m, d.get(q, m, "FL")) - float(text)) <= _half_unit(text) * (1 + 1e-9), (q, m)

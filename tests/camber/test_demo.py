@@ -1,14 +1,18 @@
-"""`camber demo` runs end to end and its report states numbers that match closed forms."""
+"""`camber demo` runs end to end and its report states numbers that match closed forms.
+
+The demo runs once per session (the ``demo_run`` fixture of ``tests/conftest.py``); the tests here
+read its output and never write into it.
+"""
 
 import re
+import shutil
 
 from camber.cli import main
 
 
-def test_demo_writes_report_with_figures(tmp_path, capsys):
-    out = tmp_path / "demo"
-    assert main(["demo", "--out", str(out)]) == 0
-    report = (out / "report.md").read_text()
+def test_demo_writes_report_with_figures(demo_run):
+    assert demo_run.status == 0, demo_run.stderr[-2000:]
+    out, report = demo_run.out, demo_run.report
     for fig in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report):
         assert (out / fig).read_bytes()[:4] == b"\x89PNG"
     # 3 vehicle, 4 MF tyre, 1 classic tyre, 1 fit figure, 5 kinematics
@@ -39,16 +43,34 @@ def test_demo_writes_report_with_figures(tmp_path, capsys):
     assert re.search(r"\| dcamber/droll \| - \| [\d.]+ \| [\d.]+ \| [\d.]+ \| [\d.]+ \|", report)
     assert re.search(r"\| roll-centre height \[mm\] \| [\d.]+ \| [\d.]+ \|", report)
     assert (out / "kinematics" / "suspension_derivatives_sae_in.csv").exists()
-    # second run refuses to overwrite, --force allows it
-    assert main(["demo", "--out", str(out)]) == 2
-    assert "exists" in capsys.readouterr().err
-    assert main(["demo", "--out", str(out), "--force"]) == 0
 
 
-def test_demo_export_section_runs_the_native_build(tmp_path):
+def test_demo_refuses_to_overwrite_and_force_replaces(demo_run, tmp_path, capsys, monkeypatch):
+    """A second run into the same directory refuses before any work; ``--force`` replaces the report.
+
+    The forced run's work is replaced by a stub (the full demo already ran once this session):
+    what is tested is the overwrite check and the replacement, not the demo again."""
+    import camber.demo
+
     out = tmp_path / "demo"
-    assert main(["demo", "--out", str(out)]) == 0
-    report = (out / "report.md").read_text()
+    shutil.copytree(demo_run.out, out)
+    before = (out / "report.md").read_text()
+    assert main(["demo", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "exists" in err and str(out) in err
+    assert (out / "report.md").read_text() == before
+
+    def stub(work, final, progress):
+        (work / "report.md").write_text("# stub demo\n")
+
+    monkeypatch.setattr(camber.demo, "_run_demo", stub)
+    assert main(["demo", "--out", str(out), "--force"]) == 0
+    assert (out / "report.md").read_text() == "# stub demo\n"
+
+
+def test_demo_export_section_runs_the_native_build(demo_run):
+    assert demo_run.status == 0, demo_run.stderr[-2000:]
+    out, report = demo_run.out, demo_run.report
     m = re.search(r"Largest difference from `camber.simulate` on every state: ([\d.e+-]+)\.", report)
     assert m and float(m.group(1)) < 1e-9
     assert (out / "export" / "quarter_car" / "quarter_car_sim").exists()

@@ -21,7 +21,7 @@ import os
 import re
 import shutil
 import subprocess
-import time
+import sys
 from pathlib import Path
 
 import casadi as ca
@@ -36,8 +36,30 @@ N_RANDOM = 1000
 RTOL = 1e-12
 MODELS = ("quarter_car", "half_car")
 CC = shutil.which("gcc") or shutil.which("cc")
-needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler (gcc/cc) on PATH")
-needs_make = pytest.mark.skipif(CC is None or shutil.which("make") is None, reason="needs make and a C compiler")
+#: cmake comes with the test extra (PyPI's ``cmake``), installed next to this interpreter
+CMAKE = shutil.which("cmake", path=os.pathsep.join([str(Path(sys.executable).parent), os.environ.get("PATH", "")]))
+
+
+def _require(what: str, found) -> None:
+    """A test that needs a tool fails, loudly and with the remedy, where the tool is missing (never skips)."""
+    if not found:
+        pytest.fail(f"{what} not found: the C-export tests need it (README: a C compiler and make; cmake comes "
+                    "with the test extra, pip install -e '.[test]')", pytrace=False)
+
+
+@pytest.fixture
+def c_compiler():
+    _require("a C compiler (gcc/cc on PATH)", CC)
+    return CC
+
+
+@pytest.fixture
+def make_and_cc(c_compiler):
+    _require("make", shutil.which("make"))
+
+
+needs_cc = pytest.mark.usefixtures("c_compiler")
+needs_make = pytest.mark.usefixtures("make_and_cc")
 
 
 # --- fixtures and helpers -----------------------------------------------------------------------
@@ -313,12 +335,12 @@ def test_bad_example_inputs_raise(models, tmp_path, case):
 
 
 @needs_make
-@pytest.mark.skipif(shutil.which("cmake") is None, reason="cmake not installed")
 def test_cmake_build_gives_the_same_example(built, tmp_path):
+    _require("cmake", CMAKE)
     out, _, _ = built("quarter_car", False)
     src = tmp_path / "src"
     shutil.copytree(out, src, ignore=shutil.ignore_patterns("quarter_car_sim", "*.so", "*.o"))
-    for cmd in (["cmake", "-S", str(src), "-B", str(tmp_path / "build")], ["cmake", "--build", str(tmp_path / "build")]):
+    for cmd in ([CMAKE, "-S", str(src), "-B", str(tmp_path / "build")], [CMAKE, "--build", str(tmp_path / "build")]):
         proc = subprocess.run(cmd, capture_output=True, text=True)
         assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     run = [subprocess.run([exe, "maneuver_inputs.csv"], cwd=out, capture_output=True, text=True, check=True).stdout
@@ -404,9 +426,7 @@ def fresh_cache(tmp_path, monkeypatch):
 @pytest.mark.parametrize("model", MODELS)
 def test_compile_shared_matches_vm(models, fresh_cache, model):
     cm = models[model]
-    t0 = time.perf_counter()
     native = compile_shared(cm)
-    first = time.perf_counter() - t0
     lib = Path(native.info["native"])
     assert lib.exists() and fresh_cache in lib.parents
     for attr in ("name", "state_names", "input_names", "parameter_names", "output_names", "n_coordinates"):
@@ -428,12 +448,9 @@ def test_compile_shared_matches_vm(models, fresh_cache, model):
     # second call: the cached library, no rebuild
     mtime = lib.stat().st_mtime_ns
     listing = sorted(p.name for p in lib.parent.iterdir())
-    t0 = time.perf_counter()
-    again = compile_shared(cm)
-    second = time.perf_counter() - t0
+    again = compile_shared(cm)             # how much faster this is: benchmarks/bench_compile_cache.py
     assert again.info["native"] == str(lib)
     assert lib.stat().st_mtime_ns == mtime and sorted(p.name for p in lib.parent.iterdir()) == listing
-    assert second < first, (first, second)
     x = cm.static_equilibrium()
     np.testing.assert_array_equal(np.array(again.rhs(x, np.zeros(cm.n_inputs), cm.defaults)),
                                   np.array(native.rhs(x, np.zeros(cm.n_inputs), cm.defaults)))
@@ -461,17 +478,6 @@ def test_find_compiler_prefers_cc_env(monkeypatch):
 
 # --- command line -------------------------------------------------------------------------------
 
-def _cli_has_export() -> bool:
-    from camber.cli import build_parser
-
-    sub = [a for a in build_parser()._actions if a.__class__.__name__ == "_SubParsersAction"]
-    return bool(sub) and "export" in sub[0].choices
-
-
-needs_cli = pytest.mark.skipif(not _cli_has_export(), reason="'camber export' is not in camber.cli.build_parser()")
-
-
-@needs_cli
 def test_cli_export(models, tyre, tmp_path, capsys):
     from camber.cli import main
 

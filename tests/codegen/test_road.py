@@ -206,7 +206,7 @@ def test_road_psd_recovers_sine_power():
 
 
 def test_road_psd_matches_scipy_welch():
-    signal = pytest.importorskip("scipy.signal")
+    from scipy import signal
     rng = np.random.default_rng(0)
     h = np.cumsum(rng.standard_normal(5000)) * 1e-3
     x = np.arange(h.size) * 0.1

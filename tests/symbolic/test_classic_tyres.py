@@ -522,7 +522,7 @@ def test_calspan_stiffnesses_camber_and_residual(models, calspan_fns):
 
 # -- every model: finite and smooth at zero slip and locked; ISO-W boundary ---------------------------
 def _casadi_check(model):
-    casadi = pytest.importorskip("casadi")
+    import casadi
     from camber.codegen.translate import to_casadi
 
     syms = {s: casadi.SX.sym(s.name) for s in STANDARD_INPUTS}
