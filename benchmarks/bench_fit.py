@@ -7,22 +7,23 @@ seeded); once at about 2*10^3 points and once at about 5*10^4 points (test-rig s
 Start: the truth with PCY1 PDY1 PDY2 PKY1 PKY2 PKY4 PEY1 PEY2 PHY1 PVY1 multiplied by 1.2.
 
 camber: ``fit_tyre(data, 'mf61', 'fy0', start=start)`` (Levenberg-Marquardt on exact Jacobians,
-tolerance 1e-10).  The first call is timed from a fresh state: it includes building the symbolic
-model, the CasADi residual/Jacobian functions and their NumPy code, the identifiability check and
-the iterations.  At 5*10^4 points it is the first camber model build of the process; for the small
-set (and for IPOPT) SymPy's cache is cleared first, which reproduces a fresh process to within a
-few per cent.  The second call (warm) is timed separately.  ``solver='ipopt'`` is timed at 5*10^4.
+tolerance 1e-10).  First call: timed in a fresh Python process (a subprocess of this script, data
+built before the clock starts), twice: with an empty disk cache (SymPy model, CasADi residual and
+AD, staged NumPy code all built) and again with the cache that run filled (a repeated command).
+Warm: the best of repeated calls in this process.  ``solver='ipopt'`` (IPOPT on the same NumPy
+residual/Jacobian through callbacks, Gauss-Newton Hessian) is timed warm at 5*10^4 points.
 
-Baseline: ``scipy.optimize.least_squares(method='lm')`` (MINPACK; finite-difference Jacobian,
-``x_scale='jac'``, ftol = xtol = gtol = 1e-10) on a hand-written vectorised NumPy Fy0 (below),
-fitting exactly the coefficients camber fits (``stage.fitted``).  Its time is the whole
-least_squares call.  ``method='trf'`` (same scaling and tolerances, camber's bound on PCY1) is
-available for information (``--trf``); on this problem it stops early, at a higher RMSE, after about
-20 s per size.
+Baselines: ``scipy.optimize.least_squares(method='lm')`` (MINPACK) with ``x_scale='jac'`` and
+ftol = xtol = gtol = 1e-10, fitting exactly the coefficients camber fits (``stage.fitted``):
+(1) the reference: finite-difference Jacobian on a hand-written vectorised NumPy Fy0 (below);
+(2) the same optimiser given camber's exact residual and Jacobian (``ModelResidual.evaluate``), which
+separates the optimiser from the derivatives.  Each time is the whole least_squares call.
+``method='trf'`` is available for information (``--trf``).
 
     python benchmarks/bench_fit.py [--points 50000] [--points-small 2000] [--trf] [--no-ipopt]
 
-Ends with one JSON line; ``ratio`` = baseline_s / camber_s (first call) at the large size.
+Ends with one JSON line; ``ratio`` = baseline_s / camber_s (first call in a fresh process, empty
+cache) at the large size; ``ratio_warm``, ``ratio_cached_first`` and the small-size ratios likewise.
 """
 
 from __future__ import annotations
@@ -113,7 +114,7 @@ def camber_fit(data, start, solver="lm", fresh=False):
     if fresh:
         sympy.core.cache.clear_cache()
     t0 = time.perf_counter()
-    res = fit_tyre(data, "mf61", "fy0", start=start, solver=solver)
+    res = fit_tyre(data, "mf61", "fy0", start=start, solver=solver, verbose=False)
     return time.perf_counter() - t0, res
 
 
@@ -140,6 +141,58 @@ def scipy_fit(data, start, names, method="lm", bounds=None):
     return seconds, sol, rmse, calls[0]
 
 
+def scipy_exact(data, start, result, truth_values):
+    """least_squares(method='lm') with camber's residual and exact Jacobian (staged NumPy)."""
+    from camber.symbolic.tyres import magic_formula
+
+    st = result.stage("fy0")
+    values = dict(result.values)
+    values.update({k: start[k] for k in st.fitted})
+    model = magic_formula(values, "mf61", combined=False, name="mf61", where="bench", forces_only=True)
+    res = ModelResidual(model, "Fy0", st.fitted, values)
+    U = data.input_matrix(values["LONGVL"], values["NOMPRES"])
+    y = data.outputs["Fy"]
+    x0 = np.array([start[k] for k in st.fitted])
+    calls = [0, 0]
+
+    def fun(x):
+        calls[0] += 1
+        return res.evaluate(U, x, jacobian=False) - y
+
+    def jac(x):
+        calls[1] += 1
+        return res.evaluate(U, x)[1]
+
+    t0 = time.perf_counter()
+    sol = least_squares(fun, x0, jac=jac, method="lm", x_scale="jac", ftol=TOL, xtol=TOL, gtol=TOL)
+    seconds = time.perf_counter() - t0
+    return seconds, sol, float(np.sqrt(np.mean(sol.fun ** 2))), calls
+
+
+def first_call_subprocess(points: int, cache: str, solver: str = "lm") -> dict:
+    """Time the first fit_tyre call of a fresh Python process (imports and data outside the clock)."""
+    import subprocess
+
+    env = dict(os.environ, CAMBER_CACHE_DIR=cache)
+    out = subprocess.run([sys.executable, __file__, "--first-call", str(points), "--solver", solver],
+                         capture_output=True, text=True, env=env, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _first_call_child(points: int, solver: str) -> None:
+    truth = Coefficients(read_tir(_resolve("mf61_example.tir")).values_si())
+    start = dict(truth)
+    for k in PERTURBED:
+        start[k] = 1.2 * truth[k]
+    data, _ = make_data(truth, points, seed=0 if points > 10_000 else 1)
+    t0 = time.perf_counter()
+    res = fit_tyre(data, "mf61", "fy0", start=start, solver=solver, verbose=False)
+    seconds = time.perf_counter() - t0
+    st = res.stage("fy0")
+    print(json.dumps({"seconds": seconds, "rmse": st.rmse, "iterations": st.iterations,
+                      "evaluations": st.evaluations, "jacobian_evaluations": st.jacobian_evaluations}))
+
+
 def rmse_numpy(data, values, names, start):
     c = Coefficients(start)
     c.update({k: values[k] for k in names})
@@ -148,7 +201,7 @@ def rmse_numpy(data, values, names, start):
 
 
 def phase_profile(data, start):
-    """One fresh camber call with perf_counter around the phases of fit_tyre (wrappers installed in
+    """One warm camber call with perf_counter around the phases of fit_tyre (wrappers installed in
     this process only, removed afterwards)."""
     times: dict = {}
     state = {"in_lm": False}
@@ -163,10 +216,11 @@ def phase_profile(data, start):
                 times[name + "#"] = times.get(name + "#", 0) + 1
         return wrapper
 
-    originals = {n: getattr(fit_module, n) for n in ("magic_formula", "ModelResidual", "determined_coefficients",
-                                                     "levenberg_marquardt", "confidence_intervals", "group_errors")}
+    originals = {n: getattr(fit_module, n) for n in ("magic_formula", "ModelResidual", "determined_from_gram",
+                                                     "solve_least_squares", "confidence_intervals_gram",
+                                                     "group_errors")}
     orig_eval = ModelResidual.evaluate
-    lm = originals["levenberg_marquardt"]
+    lm = originals["solve_least_squares"]
 
     def lm_wrapped(*a, **k):
         state["in_lm"] = True
@@ -181,9 +235,9 @@ def phase_profile(data, start):
 
     try:
         for n, f in originals.items():
-            setattr(fit_module, n, timed(n, lm_wrapped if n == "levenberg_marquardt" else f))
+            setattr(fit_module, n, timed(n, lm_wrapped if n == "solve_least_squares" else f))
         ModelResidual.evaluate = eval_wrapped
-        seconds, res = camber_fit(data, start, fresh=True)
+        seconds, res = camber_fit(data, start)
     finally:
         for n, f in originals.items():
             setattr(fit_module, n, f)
@@ -198,7 +252,12 @@ def main(argv=None) -> None:
     ap.add_argument("--file", default="mf61_example.tir")
     ap.add_argument("--trf", action="store_true", help="also run method='trf' (informational; about 20 s per size)")
     ap.add_argument("--no-ipopt", action="store_true", help="skip solver='ipopt'")
+    ap.add_argument("--first-call", type=int, help=argparse.SUPPRESS)     # child process: time one first call
+    ap.add_argument("--solver", default="lm", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.first_call:
+        _first_call_child(args.first_call, args.solver)
+        return
 
     truth = Coefficients(read_tir(_resolve(args.file)).values_si())
     assert truth["LONGVL"] > truth["VXLOW"], "the baseline Fy0 assumes vx > VXLOW"
@@ -210,18 +269,35 @@ def main(argv=None) -> None:
     model_diff = float(np.max(np.abs(fy0(truth, *(large.inputs[k] for k in ("Fz", "alpha", "gamma", "p")))
                                      - Fy_large)))
 
-    # camber: first call at the large size is the first model build of the process
-    cam_first, r_large = camber_fit(large, start)
-    cam_warm = min(camber_fit(large, start)[0] for _ in range(2))
-    cam_small_first, r_small = camber_fit(small, start, fresh=True)
-    cam_small_warm = min(camber_fit(small, start)[0] for _ in range(3))
+    # camber, first call in fresh processes: empty cache, then the cache that run filled
+    fresh_cache = tempfile.mkdtemp(prefix="camber_bench_fit_first_")
+    try:
+        first = {label: first_call_subprocess(n, fresh_cache) for label, n in (("large", args.points),)}
+        first_cached = {"large": first_call_subprocess(args.points, fresh_cache)}
+        small_cache = tempfile.mkdtemp(prefix="camber_bench_fit_first_small_")
+        try:
+            first["small"] = first_call_subprocess(args.points_small, small_cache)
+            first_cached["small"] = first_call_subprocess(args.points_small, small_cache)
+        finally:
+            shutil.rmtree(small_cache, ignore_errors=True)
+    finally:
+        shutil.rmtree(fresh_cache, ignore_errors=True)
+
+    # camber warm, in this process
+    _, r_large = camber_fit(large, start)
+    cam_warm = min(camber_fit(large, start)[0] for _ in range(3))
+    _, r_small = camber_fit(small, start)
+    cam_small_warm = min(camber_fit(small, start)[0] for _ in range(5))
     s_large, s_small = r_large.stage("fy0"), r_small.stage("fy0")
     names = list(s_large.fitted)
     if list(s_small.fitted) != names:
         print(f"  note: small set fits {s_small.fitted}")
-    ipopt_s, r_ipopt = (None, None) if args.no_ipopt else camber_fit(large, start, solver="ipopt", fresh=True)
+    ipopt_s, r_ipopt = (None, None)
+    if not args.no_ipopt:
+        camber_fit(large, start, solver="ipopt")
+        ipopt_s, r_ipopt = min((camber_fit(large, start, solver="ipopt") for _ in range(2)), key=lambda t: t[0])
 
-    # baseline
+    # baselines
     def bounds_for(nm):
         lo = np.array([fit_module.BOUNDS.get(k, (-np.inf, np.inf))[0] for k in nm])
         hi = np.array([fit_module.BOUNDS.get(k, (-np.inf, np.inf))[1] for k in nm])
@@ -233,6 +309,12 @@ def main(argv=None) -> None:
     small_runs = [scipy_fit(small, start, list(s_small.fitted)) for _ in range(3)]
     base_small_s = min(r[0] for r in small_runs)
     _, bs_sol, bs_rmse, bs_calls = small_runs[0]
+    ex_runs = [scipy_exact(large, start, r_large, truth) for _ in range(2)]
+    ex_s = min(r[0] for r in ex_runs)
+    _, ex_sol, ex_rmse, ex_calls = ex_runs[0]
+    ex_small_runs = [scipy_exact(small, start, r_small, truth) for _ in range(3)]
+    ex_small_s = min(r[0] for r in ex_small_runs)
+    _, exs_sol, exs_rmse, exs_calls = ex_small_runs[0]
     trf = {}
     if args.trf:
         for label, d, nm in (("small", small, list(s_small.fitted)), ("large", large, names)):
@@ -246,67 +328,93 @@ def main(argv=None) -> None:
           f"kappa = 0, 1 % noise; start = truth with {len(PERTURBED)} coefficients x 1.2")
     print(f"  {k} coefficients fitted (camber's stage.fitted; held as undetermined: {', '.join(s_large.held) or '-'})")
     print(f"  baseline Fy0 vs mf61_reference at the truth: max |difference| {model_diff:.1e} N")
-    hdr = f"  {'':<50}{'points':>8}{'time [s]':>10}{'RMSE [N]':>14}{'iter':>6}{'Fy0 evals':>11}"
+    hdr = f"  {'':<58}{'points':>8}{'time [s]':>10}{'RMSE [N]':>14}{'iter':>6}{'evals (f+J)':>13}"
     print(hdr)
+    fl, fcl, fs, fcs = first["large"], first_cached["large"], first["small"], first_cached["small"]
     rows = [
-        ("camber fit_tyre lm, first call (incl. set-up)", nL, cam_first, s_large.rmse, s_large.iterations,
-         f"{s_large.evaluations}+J"),
-        ("camber fit_tyre lm, second call (warm)", nL, cam_warm, s_large.rmse, s_large.iterations,
-         f"{s_large.evaluations}+J"),
+        ("camber lm, first call, fresh process, empty cache", nL, fl["seconds"], fl["rmse"], fl["iterations"],
+         f"{fl['evaluations']}+{fl['jacobian_evaluations']}"),
+        ("camber lm, first call, fresh process, cached code", nL, fcl["seconds"], fcl["rmse"], fcl["iterations"],
+         f"{fcl['evaluations']}+{fcl['jacobian_evaluations']}"),
+        ("camber lm, warm", nL, cam_warm, s_large.rmse, s_large.iterations,
+         f"{s_large.evaluations}+{s_large.jacobian_evaluations}"),
     ]
     if r_ipopt is not None:
         si = r_ipopt.stage("fy0")
-        rows.append(("camber fit_tyre ipopt, first call", nL, ipopt_s, si.rmse, si.iterations, f"{si.evaluations}"))
-    rows.append(("SciPy least_squares lm, FD Jacobian (baseline)", nL, base_s, b_rmse, b_sol.nfev, f"{b_calls}"))
+        rows.append(("camber ipopt (NumPy callbacks, Gauss-Newton), warm", nL, ipopt_s, si.rmse, si.iterations,
+                     f"{si.evaluations}+{si.jacobian_evaluations}"))
+    rows.append(("SciPy lm, FD Jacobian, NumPy Fy0 (baseline)", nL, base_s, b_rmse, b_sol.nfev, f"{b_calls}+0"))
+    rows.append(("SciPy lm, camber's exact Jacobian", nL, ex_s, ex_rmse, ex_sol.nfev, f"{ex_calls[0]}+{ex_calls[1]}"))
     if "large" in trf:
         t_s, t_sol, t_rmse, t_calls = trf["large"]
-        rows.append(("SciPy least_squares trf, FD Jacobian (info)", nL, t_s, t_rmse, t_sol.nfev, f"{t_calls}"))
+        rows.append(("SciPy trf, FD Jacobian (info)", nL, t_s, t_rmse, t_sol.nfev, f"{t_calls}+0"))
     rows += [
-        ("camber fit_tyre lm, first call (incl. set-up)", nS, cam_small_first, s_small.rmse, s_small.iterations,
-         f"{s_small.evaluations}+J"),
-        ("camber fit_tyre lm, second call (warm)", nS, cam_small_warm, s_small.rmse, s_small.iterations,
-         f"{s_small.evaluations}+J"),
-        ("SciPy least_squares lm, FD Jacobian (baseline)", nS, base_small_s, bs_rmse, bs_sol.nfev, f"{bs_calls}"),
+        ("camber lm, first call, fresh process, empty cache", nS, fs["seconds"], fs["rmse"], fs["iterations"],
+         f"{fs['evaluations']}+{fs['jacobian_evaluations']}"),
+        ("camber lm, first call, fresh process, cached code", nS, fcs["seconds"], fcs["rmse"], fcs["iterations"],
+         f"{fcs['evaluations']}+{fcs['jacobian_evaluations']}"),
+        ("camber lm, warm", nS, cam_small_warm, s_small.rmse, s_small.iterations,
+         f"{s_small.evaluations}+{s_small.jacobian_evaluations}"),
+        ("SciPy lm, FD Jacobian, NumPy Fy0 (baseline)", nS, base_small_s, bs_rmse, bs_sol.nfev, f"{bs_calls}+0"),
+        ("SciPy lm, camber's exact Jacobian", nS, ex_small_s, exs_rmse, exs_sol.nfev,
+         f"{exs_calls[0]}+{exs_calls[1]}"),
     ]
     if "small" in trf:
         t_s, t_sol, t_rmse, t_calls = trf["small"]
-        rows.append(("SciPy least_squares trf, FD Jacobian (info)", nS, t_s, t_rmse, t_sol.nfev, f"{t_calls}"))
+        rows.append(("SciPy trf, FD Jacobian (info)", nS, t_s, t_rmse, t_sol.nfev, f"{t_calls}+0"))
     for label, n, t, rm, it, ev in rows:
-        print(f"  {label:<50}{n:>8}{t:>10.3f}{rm:>14.6f}{it:>6}{ev:>11}")
-    print("  (camber 'Fy0 evals': value+exact-Jacobian evaluations; SciPy: residual evaluations incl. the "
+        print(f"  {label:<58}{n:>8}{t:>10.3f}{rm:>14.6f}{it:>6}{ev:>13}")
+    print(f"  ('evals (f+J)': residual evaluations + Jacobian evaluations; SciPy FD: residual evaluations incl. the "
           f"{k} per finite-difference Jacobian; 'iter' for SciPy = nfev as least_squares reports it)")
-    ratio = base_s / cam_first
-    ratio_small = base_small_s / cam_small_first
+    ratio = base_s / fl["seconds"]
+    ratio_small = base_small_s / fs["seconds"]
+    ratios = {
+        "first call, fresh process, empty cache": (ratio, ratio_small),
+        "first call, fresh process, cached code": (base_s / fcl["seconds"], base_small_s / fcs["seconds"]),
+        "warm": (base_s / cam_warm, base_small_s / cam_small_warm),
+    }
+    for label, (a, b) in ratios.items():
+        print(f"  ratio SciPy FD baseline / camber lm, {label}: {a:.2f} at {nL} points, {b:.2f} at {nS} points")
+    print(f"  ratio SciPy with camber's exact Jacobian / camber lm warm: {ex_s / cam_warm:.2f} at {nL}, "
+          f"{ex_small_s / cam_small_warm:.2f} at {nS}")
+    if ipopt_s is not None:
+        print(f"  camber ipopt / camber lm (warm, {nL} points): {ipopt_s / cam_warm:.2f} x the LM time")
     ok = s_large.rmse <= b_rmse * (1 + 1e-12) and s_small.rmse <= bs_rmse * (1 + 1e-12)
-    print(f"  ratio (baseline / camber first call): {ratio:.2f} at {nL} points, {ratio_small:.2f} at {nS} points; "
-          f"warm: {base_s / cam_warm:.2f}, {base_small_s / cam_small_warm:.2f}")
     print(f"  RMSE camber - baseline: {s_large.rmse - b_rmse:+.2e} N ({nL}), {s_small.rmse - bs_rmse:+.2e} N ({nS}); "
-          f"camber {'<=' if ok else 'NOT <='} baseline; camber's values through the NumPy Fy0: "
-          f"{rmse_numpy(large, r_large.values, names, start):.6f} N")
-    print(f"  phases of one more fresh camber call at {nL} points ({prof_s:.3f} s with the timers):")
+          f"camber {'<=' if ok else 'NOT <='} baseline; camber - SciPy exact-J: {s_large.rmse - ex_rmse:+.2e} N; "
+          f"camber's values through the NumPy Fy0: {rmse_numpy(large, r_large.values, names, start):.6f} N")
+    print(f"  phases of one more warm camber call at {nL} points ({prof_s:.3f} s with the timers):")
     labels = [("magic_formula", "symbolic MF 6.1 model (SymPy)"),
-              ("ModelResidual", "ModelResidual construction (SymPy->CasADi, AD, NumPy code)"),
+              ("ModelResidual", "ModelResidual construction (cache lookup or SymPy->CasADi->NumPy)"),
               ("evaluate outside LM", "residual+Jacobian evaluations outside LM"),
-              ("determined_coefficients", "determined_coefficients (Gram-Schmidt)"),
-              ("levenberg_marquardt", "levenberg_marquardt (total)"),
-              ("evaluate in LM", "  of which residual+Jacobian evaluations"),
-              ("confidence_intervals", "confidence_intervals"), ("group_errors", "group_errors")]
+              ("determined_from_gram", "determined coefficients (pivoted Cholesky of J^T J)"),
+              ("solve_least_squares", "levenberg_marquardt (total)"),
+              ("evaluate in LM", "  of which residual / Jacobian evaluations"),
+              ("confidence_intervals_gram", "confidence intervals (from J^T J)"), ("group_errors", "group_errors")]
     accounted = 0.0
     for key, text in labels:
         t = phases.get(key, 0.0)
         if key not in ("evaluate in LM",):
             accounted += t
-        print(f"    {text:<62}{t:>8.3f} s  x{phases.get(key + '#', 0)}")
-    print(f"    {'rest of fit_tyre (data selection, bookkeeping)':<62}{prof_s - accounted:>8.3f} s")
+        print(f"    {text:<66}{t:>8.3f} s  x{phases.get(key + '#', 0)}")
+    print(f"    {'rest of fit_tyre (data selection, bookkeeping)':<66}{prof_s - accounted:>8.3f} s")
 
-    out = {"benchmark": "fit_fy0", "points": nL, "camber_s": round(cam_first, 4), "baseline_s": round(base_s, 4),
+    out = {"benchmark": "fit_fy0", "points": nL, "camber_s": round(fl["seconds"], 4), "baseline_s": round(base_s, 4),
            "ratio": round(ratio, 3), "camber_rmse": round(s_large.rmse, 6), "baseline_rmse": round(b_rmse, 6),
-           "points_small": nS, "camber_small_s": round(cam_small_first, 4),
-           "baseline_small_s": round(base_small_s, 4), "ratio_small": round(ratio_small, 3),
+           "camber_cached_first_s": round(fcl["seconds"], 4),
+           "ratio_cached_first": round(base_s / fcl["seconds"], 3),
+           "camber_warm_s": round(cam_warm, 4), "ratio_warm": round(base_s / cam_warm, 3),
+           "scipy_exact_jacobian_s": round(ex_s, 4), "ratio_scipy_exact_vs_warm": round(ex_s / cam_warm, 3),
            "camber_ipopt_s": None if ipopt_s is None else round(ipopt_s, 4),
-           "camber_warm_s": round(cam_warm, 4), "camber_small_warm_s": round(cam_small_warm, 4),
+           "ipopt_over_lm": None if ipopt_s is None else round(ipopt_s / cam_warm, 3),
+           "points_small": nS, "camber_small_s": round(fs["seconds"], 4),
+           "baseline_small_s": round(base_small_s, 4), "ratio_small": round(ratio_small, 3),
+           "camber_small_cached_first_s": round(fcs["seconds"], 4), "camber_small_warm_s": round(cam_small_warm, 4),
+           "ratio_small_warm": round(base_small_s / cam_small_warm, 3),
+           "scipy_exact_jacobian_small_s": round(ex_small_s, 4),
            "camber_small_rmse": round(s_small.rmse, 6), "baseline_small_rmse": round(bs_rmse, 6),
-           "coefficients": k, "camber_iterations": s_large.iterations, "baseline_fy0_evals": b_calls}
+           "coefficients": k, "camber_iterations": s_large.iterations,
+           "camber_jacobian_evaluations": s_large.jacobian_evaluations, "baseline_fy0_evals": b_calls}
     print(json.dumps(out))
 
 

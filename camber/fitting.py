@@ -80,7 +80,7 @@ def _fit_classic(d: TyreData, family: str, progress, **options):
 
     name = CLASSIC_NAMES[family]
     if family == "dugoff":
-        result = fit_classic(d, name, joint=True, **options)
+        result = fit_classic(d, name, joint=True, progress=progress, **options)
         return result, fitted_classic(result).parameters
     if "Fy" not in d.outputs:
         raise CamberError(f"{d.source or 'data'}: model '{family}' fits the lateral force; the data have no Fy")
@@ -88,6 +88,11 @@ def _fit_classic(d: TyreData, family: str, progress, **options):
     if len(pure) < 3:
         raise CamberError(f"{d.source or 'data'}: fewer than 3 points with Fy at zero longitudinal slip")
     if family == "polynomial":
+        extra = {k: v for k, v in options.items()
+                 if not (v is None or isinstance(v, bool) or (isinstance(v, str) and v in ("lm", "linear")))}
+        if extra:
+            raise CamberError(f"model 'polynomial' is fitted by two-stage linear least squares; "
+                              f"{', '.join(f'{k}={v!r}' for k, v in extra.items())} does not apply")
         t0 = time.perf_counter()
         pset, info = fit_polynomial(pure, "Fy")
         model = build_classic(name, pset)
@@ -157,8 +162,25 @@ def fit(data, model: str = "mf61", mode: str = "all", start=None, out=None, repo
     split : bool, optional
         Split a continuous rig log into steady sweeps by load, camber, pressure and speed bins
         (default: when the file has a time column ``t``/``time``); the bin table is reported.
+    progress : callable, optional
+        Receives one line per stage and, for stages running longer than about 2 s, one line per
+        iteration (see ``verbose``).
     **options
-        Passed to :func:`camber.ocp.fitting.fit_tyre` (solver, loss, bounds, weights, hold, ...).
+        Passed to :func:`camber.ocp.fitting.fit_tyre` (``solver``, ``loss``, ``bounds``,
+        ``weights``, ``hold``, ``max_iter``, ``verbose``, ``progress_after`` ...) or, for the
+        classic models, to :func:`camber.ocp.fitting.fit_classic`.  ``model='polynomial'`` is
+        linear and refuses other solvers or losses.
+
+    Returns
+    -------
+    FitResult
+        Fitted values (SI), one StageResult per stage (RMSE, iterations, status, intervals).
+
+    Raises
+    ------
+    CamberError
+        Unknown model or mode, unreadable data, an output file that exists (without ``force``)
+        or has the wrong suffix, missing fixed quantities, or nothing to fit.
     """
     if model not in MODELS:
         raise one_of("fit model", model, MODELS)
@@ -191,6 +213,9 @@ def fit(data, model: str = "mf61", mode: str = "all", start=None, out=None, repo
                 fh.write(parameter_set.to_toml())
     if report is not None:
         from camber.fit_report import write_report
+        from camber.outputs import output_directory
 
-        write_report(result, d, report, force=force, written=out)
+        names = ["report.md"] + [f"fit_{s.name}.png" for s in result.stages]
+        with output_directory(report, names, force) as tmp:   # whole or nothing (an error, Ctrl-C)
+            write_report(result, d, tmp, force=True, written=out)
     return result

@@ -55,8 +55,7 @@ from camber.symbolic.tyres.classic.polynomial import ALIGNING_UNITS, LONGITUDINA
 from camber.symbolic.units import to_si
 
 from .data import TyreData
-from .fit import FIXED_QUANTITIES, determined_coefficients, fit_tyre
-from .least_squares import levenberg_marquardt
+from .fit import FIXED_QUANTITIES, determined_coefficients, fit_tyre, iteration_printer, solve_least_squares
 from .residuals import ModelResidual
 from .result import FitResult, StageResult, confidence_intervals, group_errors
 from .stages import BOUNDS, PURE_KAPPA, PURE_TOL
@@ -460,7 +459,7 @@ def fit_classic(data: TyreData, name: str, start: ParameterSet | Mapping[str, fl
         result has one StageResult per channel with the same values.
     **kw
         Passed to ``fit_tyre`` (``weights``, ``loss``, ``solver``, ``max_iter``, ``fixed``,
-        ``progress``); ``joint=True`` takes ``weights``, ``loss``, ``max_iter``.
+        ``progress``, ``verbose``); ``joint=True`` takes the same except ``hessian='exact'``.
 
     Returns
     -------
@@ -516,9 +515,18 @@ def fitted_classic(result: FitResult, start: ParameterSet | Mapping[str, float] 
 
 def _fit_joint(data: TyreData, model: TyreModel, hold: Sequence[str], bounds: Mapping[str, tuple],
                weights: Mapping | None = None, loss: str = "linear", max_iter: int = 200,
-               fixed: Mapping | None = None, progress=None) -> FitResult:
-    """One LM problem over every channel the model defines and the data measure."""
+               fixed: Mapping | None = None, progress=None, solver: str = "lm", hessian: str = "gauss-newton",
+               verbose: bool = True, progress_after: float = 2.0, progress_interval: float = 0.25) -> FitResult:
+    """One least-squares problem (LM or IPOPT) over every channel the model defines and the data
+    measure."""
     t0 = time.perf_counter()
+    if solver not in ("lm", "ipopt"):
+        raise one_of("solver", solver, ("lm", "ipopt"))
+    if loss not in ("linear", "huber"):
+        raise one_of("loss", loss, ("linear", "huber"))
+    if hessian != "gauss-newton":
+        raise CamberError("fit_classic: joint=True solves with the Gauss-Newton Hessian; hessian='exact' is "
+                          "available for channel-by-channel fits (joint=False)")
     channels = [c for c in ("Fx", "Fy", "Mz", "Mx", "My") if c in model.outputs and c in data.outputs]
     if not channels:
         raise CamberError(f"fit_classic: data have channels {', '.join(data.outputs) or 'none'}; "
@@ -558,9 +566,10 @@ def _fit_joint(data: TyreData, model: TyreModel, hold: Sequence[str], bounds: Ma
     x0 = np.array([values[k] for k in fitted])
     lo = np.array([bounds.get(k, (-np.inf, np.inf))[0] for k in fitted])
     hi = np.array([bounds.get(k, (-np.inf, np.inf))[1] for k in fitted])
-    out = levenberg_marquardt(lambda th: stacked(res, th), x0, lo, hi, weights=w_all, loss=loss,
-                              max_iter=max_iter)
-    r, J = stacked(res, out.x)
+    printer = iteration_printer("joint", progress, verbose, progress_after, progress_interval, t0)
+    out = solve_least_squares(lambda th: stacked(res, th), lambda th: stacked(res, th, jac=False)[0], x0, lo, hi,
+                              w_all, loss=loss, solver=solver, max_iter=max_iter, progress=printer)
+    r, J = out.residual, out.jacobian
     ci = dict(zip(fitted, confidence_intervals(J * w_all[:, None], r * w_all).tolist()))
     values.update(dict(zip(fitted, out.x.tolist())))
     seconds = time.perf_counter() - t0
@@ -577,9 +586,9 @@ def _fit_joint(data: TyreData, model: TyreModel, hold: Sequence[str], bounds: Ma
                          dict(zip(fitted, x0.tolist())), ci, n, rmse, rmse / rng,
                          float(np.sqrt(np.mean(rc0 ** 2))), out.iterations, out.evaluations,
                          f"joint fit of {', '.join(channels)}: {out.status}", out.success, seconds,
-                         group_errors(sub.inputs, rc, fz_step))
+                         group_errors(sub.inputs, rc, fz_step), out.jacobian_evaluations)
         stages.append(sr)
         if progress is not None:
             progress(sr.line())
     notes = list(data.notes) + [f"joint fit: one coefficient vector for {', '.join(channels)}"]
-    return FitResult(model.name, values, stages, "lm", seconds, notes)
+    return FitResult(model.name, values, stages, solver, seconds, notes)

@@ -19,7 +19,9 @@ Units: SI; data and model in ISO-W.
 
 from __future__ import annotations
 
+import sys
 import time
+from dataclasses import dataclass
 from typing import Callable, Mapping
 
 import casadi as ca
@@ -30,12 +32,13 @@ from camber.symbolic.tyres import magic_formula
 from camber.symbolic.tyres.base import TyreModel
 
 from .data import TyreData
-from .least_squares import levenberg_marquardt
+from .least_squares import IterationPrinter, levenberg_marquardt
 from .residuals import ModelResidual, fit_cache_key
-from .result import FitResult, StageResult, confidence_intervals, group_errors
+from .result import FitResult, StageResult, confidence_intervals, confidence_intervals_gram, group_errors
 from .stages import BOUNDS, Stage, stages_for
 
-__all__ = ["fit_tyre", "FIXED_QUANTITIES", "determined_coefficients"]
+__all__ = ["fit_tyre", "FIXED_QUANTITIES", "determined_coefficients", "solve_least_squares", "huber_scale",
+           "iteration_printer"]
 
 #: quantities a fit never changes; give them explicitly (``fixed=``) or through the start values
 FIXED_QUANTITIES = ("FNOMIN", "UNLOADED_RADIUS", "LONGVL", "NOMPRES")
@@ -49,12 +52,17 @@ def determined_coefficients(J: np.ndarray, names: list[str], tol: float = 1e-7) 
     same selection as column-pivoted Gram-Schmidt on J, at the cost of an n x n problem): the
     column with the largest remaining squared norm is taken while that norm exceeds ``tol``.
     """
-    norms = np.linalg.norm(J, axis=0)
-    live = [i for i in range(J.shape[1]) if norms[i] > 1e-12 * max(1.0, float(norms.max()))]
+    return determined_from_gram(J.T @ J, names, tol)
+
+
+def determined_from_gram(G0: np.ndarray, names: list[str], tol: float = 1e-7) -> list[str]:
+    """:func:`determined_coefficients` from the Gram matrix J^T J (n, n) of the Jacobian."""
+    G0 = np.asarray(G0, float)
+    norms = np.sqrt(np.maximum(np.diag(G0), 0.0))
+    live = [i for i in range(G0.shape[0]) if norms[i] > 1e-12 * max(1.0, float(norms.max()))]
     if not live:
         return []
-    A = J[:, live] / norms[live]
-    G = A.T @ A
+    G = G0[np.ix_(live, live)] / np.outer(norms[live], norms[live])
     n = len(live)
     d = np.diag(G).copy()
     L = np.zeros((n, n))
@@ -98,33 +106,258 @@ def _cached_parameters(key: str, build) -> dict:
     return params
 
 
-def _ipopt(res: ModelResidual, U: np.ndarray, y: np.ndarray, w: np.ndarray, x0, lo, hi, hessian: str,
-           max_iter: int, loss: str):
-    """IPOPT on 0.5 sum (w r)^2 with r = model - y; data as parameters; variables scaled by |x0|."""
+class _NumpyCallback(ca.Callback):
+    """A CasADi Function evaluated by a Python (NumPy) function of dense column vectors."""
+
+    def __init__(self, name: str, fn: Callable, inputs: list, outputs: list, gradient: Callable | None = None):
+        ca.Callback.__init__(self)
+        self._fn = fn
+        self._inputs = inputs        # [(name, size)]
+        self._outputs = outputs      # [(name, Sparsity)]
+        self._gradient = gradient    # x, p -> [(1, n) row]: the Jacobian of a scalar output (x, p)
+        self._jac = None
+        self.construct(name, {})
+
+    def has_jacobian(self):
+        return self._gradient is not None
+
+    def get_jacobian(self, name, inames, onames, opts):
+        n, n_p = self._inputs[0][1], self._inputs[1][1]
+        self._jac = _NumpyCallback(name, lambda x, p, f: self._gradient(x, p) + [ca.DM(1, n_p)],
+                                   [(inames[0], n), (inames[1], n_p), (inames[2], 1)],
+                                   [(onames[0], ca.Sparsity.dense(1, n)), (onames[1], ca.Sparsity.dense(1, n_p))])
+        return self._jac
+
+    def get_n_in(self):
+        return len(self._inputs)
+
+    def get_n_out(self):
+        return len(self._outputs)
+
+    def get_name_in(self, i):
+        return self._inputs[i][0]
+
+    def get_name_out(self, i):
+        return self._outputs[i][0]
+
+    def get_sparsity_in(self, i):
+        return ca.Sparsity.dense(self._inputs[i][1], 1)
+
+    def get_sparsity_out(self, i):
+        return self._outputs[i][1]
+
+    def eval(self, arg):
+        return self._fn(*[np.array(a, float).ravel() for a in arg])
+
+
+class _GaussNewtonNLP:
+    """0.5 sum rho(w r(x)) for IPOPT: value, gradient and Gauss-Newton Hessian from the NumPy
+    residual and Jacobian (the same ones LM uses), evaluated at most once per point.
+
+    Variables are scaled, x = scale * z.  rho is the square (loss 'linear') or Huber's function
+    with threshold ``delta`` in units of w r: rho(s) = s^2/2 for |s| <= delta, delta |s| - delta^2/2
+    beyond; its Gauss-Newton Hessian is J^T diag(w^2 [|s| <= delta]) J.
+    """
+
+    def __init__(self, evaluate, residual, w, scale, delta=None, progress=None):
+        self.evaluate, self.residual, self.w, self.scale = evaluate, residual, w, scale
+        self.delta, self.progress = delta, progress
+        self._x = self._xr = None
+        self.evaluations = self.jacobian_evaluations = self.iterations = 0
+        self._last_x = None
+
+    def _rj(self, z):
+        x = z * self.scale
+        if self._x is None or not np.array_equal(x, self._x):
+            self._r, self._J = self.evaluate(x)
+            self._x = x
+            self.jacobian_evaluations += 1
+            self.evaluations += 1
+        return self._r, self._J
+
+    def _r_only(self, z):
+        x = z * self.scale
+        if self._x is not None and np.array_equal(x, self._x):
+            return self._r
+        if self._xr is None or not np.array_equal(x, self._xr):
+            self._rr = self.residual(x)
+            self._xr = x
+            self.evaluations += 1
+        return self._rr
+
+    def _rho(self, s):
+        if self.delta is None:
+            return 0.5 * float(s @ s)
+        a = np.abs(s)
+        d = self.delta
+        return float(np.sum(np.where(a <= d, 0.5 * s * s, d * a - 0.5 * d * d)))
+
+    def cost(self, z):
+        return self._rho(self.w * self._r_only(z))
+
+    def f(self, z, p):
+        return [ca.DM(self.cost(z))]
+
+    def grad_f(self, z, p):
+        r, J = self._rj(z)
+        s = self.w * r
+        psi = s if self.delta is None else np.clip(s, -self.delta, self.delta)
+        g = (J.T @ (self.w * psi)) * self.scale
+        return [ca.DM(self._rho(s)), ca.DM(g)]
+
+    def hess(self, z, p, lam_f, lam_g):
+        r, J = self._rj(z)
+        s = self.w * r
+        h = self.w ** 2 if self.delta is None else self.w ** 2 * (np.abs(s) <= self.delta)
+        Js = J * self.scale
+        H = float(lam_f[0]) * (Js.T @ (Js * h[:, None]))
+        self.iterations += 1
+        if self.progress is not None:
+            x = z * self.scale
+            step = 0.0 if self._last_x is None else float(np.max(np.abs(x - self._last_x) / (np.abs(x) + 1e-8)))
+            self.progress(self.iterations, self._rho(s), step, None)
+            self._last_x = x.copy()
+        sp_ = ca.Sparsity.upper(len(z))
+        rows, cols = sp_.get_triplet()
+        return [ca.DM(sp_, H[np.array(rows, int), np.array(cols, int)])]
+
+
+def _ipopt_numpy(evaluate, residual, w, x0, lo, hi, max_iter: int, delta=None, progress=None):
+    """IPOPT through callbacks on the NumPy residual/Jacobian (Gauss-Newton Hessian)."""
+    n = len(x0)
+    scale = np.where(np.abs(x0) > 1e-8, np.abs(x0), 1.0)
+    prob = _GaussNewtonNLP(evaluate, residual, w, scale, delta, progress)
+    dense = ca.Sparsity.dense
+    f_cb = _NumpyCallback("fit_f", prob.f, [("x", n), ("p", 0)], [("f", dense(1, 1))],
+                          gradient=lambda x, p: [prob.grad_f(x, p)[1].T])
+    g_cb = _NumpyCallback("fit_grad_f", prob.grad_f, [("x", n), ("p", 0)],
+                          [("f", dense(1, 1)), ("grad_f_x", dense(n, 1))])
+    h_cb = _NumpyCallback("fit_hess", prob.hess, [("x", n), ("p", 0), ("lam_f", 1), ("lam_g", 0)],
+                          [("triu_hess_gamma_x_x", ca.Sparsity.upper(n))])
+    z = ca.MX.sym("z", n)
+    p = ca.MX.sym("p", 0)
+    nlp = {"x": z, "p": p, "f": f_cb(z, p)}
+    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.max_iter": max_iter, "ipopt.tol": 1e-10,
+            "grad_f": g_cb, "hess_lag": h_cb}
+    solver = ca.nlpsol("fit", "ipopt", nlp, opts)
+    sol = solver(x0=x0 / scale, lbx=lo / scale, ubx=hi / scale)
+    stats = solver.stats()
+    x = np.array(sol["x"]).ravel() * scale
+    return (x, int(stats.get("iter_count", 0)), stats.get("return_status", ""), bool(stats.get("success", False)),
+            prob.evaluations, prob.jacobian_evaluations)
+
+
+def _ipopt_exact(res: ModelResidual, U: np.ndarray, y: np.ndarray, w: np.ndarray, x0, lo, hi, max_iter: int):
+    """IPOPT with CasADi's exact Hessian of 0.5 sum (w r)^2 on the mapped residual (data as
+    parameters); slow (second derivatives in CasADi's virtual machine), kept for comparison."""
     n, N = len(x0), U.shape[1]
     scale = np.where(np.abs(x0) > 1e-8, np.abs(x0), 1.0)
     z = ca.MX.sym("z", n)
     P = ca.MX.sym("data", 9, N)   # 7 inputs, y, w
     theta = z * ca.DM(scale)
     f_map = res.function.map(N, "thread", 2)
-    yhat, Jt = f_map(P[:7, :], theta)
+    yhat, _ = f_map(P[:7, :], theta)
     r = (yhat - P[7, :]) * P[8, :]
-    obj = 0.5 * ca.sumsqr(r)
-    nlp = {"x": z, "p": ca.vec(P), "f": obj}
+    nlp = {"x": z, "p": ca.vec(P), "f": 0.5 * ca.sumsqr(r)}
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.max_iter": max_iter, "ipopt.tol": 1e-10}
-    if hessian == "gauss-newton":
-        Jr = ca.reshape(Jt, n, N) * ca.repmat(P[8, :], n, 1) * ca.repmat(ca.DM(scale), 1, N)
-        lam_f = ca.MX.sym("lam_f")
-        lam_g = ca.MX.sym("lam_g", 0)
-        hess = ca.Function("hess_lag", [z, ca.vec(P), lam_f, lam_g], [ca.triu(lam_f * ca.mtimes(Jr, Jr.T))],
-                           ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
-        opts["hess_lag"] = hess
     solver = ca.nlpsol("fit", "ipopt", nlp, opts)
     data = np.vstack([U, y, w])
     sol = solver(x0=x0 / scale, p=data.ravel(order="F"), lbx=lo / scale, ubx=hi / scale)
     stats = solver.stats()
     x = np.array(sol["x"]).ravel() * scale
-    return x, int(stats.get("iter_count", 0)), stats.get("return_status", ""), bool(stats.get("success", False))
+    its = int(stats.get("iter_count", 0))
+    return x, its, stats.get("return_status", ""), bool(stats.get("success", False)), its + 1, its + 1
+
+
+def huber_scale(r: np.ndarray) -> float:
+    """Huber threshold 1.345 x the robust scale (median absolute deviation / 0.6745) of ``r``."""
+    mad = float(np.median(np.abs(r - np.median(r)))) / 0.6745
+    return 1.345 * max(mad, 1e-12)
+
+
+@dataclass
+class _Solved:
+    x: np.ndarray
+    iterations: int
+    evaluations: int
+    jacobian_evaluations: int
+    status: str
+    success: bool
+    residual: np.ndarray
+    jacobian: np.ndarray
+    gram: np.ndarray | None
+
+
+def solve_least_squares(evaluate: Callable, residual: Callable, x0, lo, hi, w, loss: str = "linear",
+                        solver: str = "lm", max_iter: int = 200, initial: tuple | None = None,
+                        progress: Callable | None = None, hessian: str = "gauss-newton",
+                        exact: Callable | None = None) -> _Solved:
+    """Minimise 0.5 sum rho(w r) over the box [lo, hi] by LM or IPOPT.
+
+    Parameters
+    ----------
+    evaluate : callable
+        ``evaluate(x) -> (r, J)``: residual (N,) and Jacobian (N, n) (unweighted).
+    residual : callable
+        ``residual(x) -> r`` (no Jacobian; trial points).
+    x0, lo, hi : numpy.ndarray
+        Start and bounds (n,).
+    w : numpy.ndarray
+        Weights (N,).
+    loss : {'linear', 'huber'}
+        Huber with IPOPT: a least-squares solve first, then the Huber problem from there with
+        the threshold fixed at 1.345 x the robust scale of its weighted residuals (LM re-estimates
+        the threshold at every evaluation).
+    solver : {'lm', 'ipopt'}
+    progress : callable, optional
+        ``progress(iteration, cost, step, lambda)`` per iteration.
+    hessian : {'gauss-newton', 'exact'}
+        IPOPT only; 'exact' calls ``exact(x0, lo, hi, max_iter)`` (CasADi's exact Hessian).
+
+    Returns
+    -------
+    _Solved
+        ``x``, iterations, residual and Jacobian evaluations, status, success, the residual and
+        Jacobian at ``x`` and (LM, least squares) the Gram matrix (w J)^T (w J) there.
+
+    Raises
+    ------
+    CamberError
+        ``hessian='exact'`` with ``loss='huber'``.
+    """
+    if solver == "lm":
+        out = levenberg_marquardt(evaluate, x0, lo, hi, weights=w, loss=loss, max_iter=max_iter, initial=initial,
+                                  residual=residual, progress=progress)
+        gram = out.gram if loss == "linear" else None
+        return _Solved(out.x, out.iterations, out.evaluations, out.jacobian_evaluations, out.status, out.success,
+                       out.residual, out.jacobian, gram)
+    if hessian == "exact":
+        if loss != "linear":
+            raise CamberError("fit: solver='ipopt' with hessian='exact' fits least squares only; use "
+                              "hessian='gauss-newton' (the default) for loss='huber'")
+        x, its, status, ok, evals, jevals = exact(x0, lo, hi, max_iter)
+    else:
+        x, its, status, ok, evals, jevals = _ipopt_numpy(evaluate, residual, w, x0, lo, hi, max_iter,
+                                                         progress=progress)
+        if loss == "huber":
+            delta = huber_scale(w * residual(np.clip(x, lo, hi)))
+            x, its2, status, ok, evals2, jevals2 = _ipopt_numpy(evaluate, residual, w, np.clip(x, lo, hi), lo, hi,
+                                                                max_iter, delta=delta, progress=progress)
+            its, evals, jevals = its + its2, evals + evals2 + 1, jevals + jevals2
+            status = f"{status} (Huber, delta {delta:.4g} in units of w r)"
+    x = np.clip(x, lo, hi)   # IPOPT relaxes bounds by ~1e-8
+    r, J = evaluate(x)
+    return _Solved(x, its, evals + 1, jevals + 1, status, ok, r, J, None)
+
+
+def iteration_printer(label: str, progress: Callable[[str], None] | None, verbose: bool, after: float = 2.0,
+                      interval: float = 0.25, started: float | None = None) -> IterationPrinter | None:
+    """The per-iteration progress of a stage (None when not ``verbose``): lines to ``progress``,
+    or to stderr as ``[camber] <label> iteration ...``."""
+    if not verbose:
+        return None
+    emit = progress if progress is not None else (lambda line: print(f"[camber] {line}", file=sys.stderr, flush=True))
+    return IterationPrinter(emit, label, after, interval, started)
 
 
 def fit_tyre(data: TyreData, model: str | TyreModel = "mf61", mode: str | tuple = "all",
@@ -132,7 +365,8 @@ def fit_tyre(data: TyreData, model: str | TyreModel = "mf61", mode: str | tuple 
              hold: tuple = (), bounds: Mapping[str, tuple] | None = None,
              weights: Mapping[str, float | np.ndarray] | None = None, loss: str = "linear",
              solver: str = "lm", hessian: str = "gauss-newton", max_iter: int = 200,
-             progress: Callable[[str], None] | None = None) -> FitResult:
+             progress: Callable[[str], None] | None = None, verbose: bool = True,
+             progress_after: float = 2.0, progress_interval: float = 0.25) -> FitResult:
     """Fit coefficients to data.
 
     Parameters
@@ -159,11 +393,25 @@ def fit_tyre(data: TyreData, model: str | TyreModel = "mf61", mode: str | tuple 
         ``{channel: weight or per-point array}`` multiplying that channel's residuals.
     loss : {'linear', 'huber'}
     solver : {'lm', 'ipopt'}
+        Levenberg-Marquardt (NumPy) or IPOPT; both evaluate the same NumPy residual and exact
+        Jacobian, IPOPT through callbacks with the Gauss-Newton Hessian.  ``loss='huber'`` with
+        IPOPT: a least-squares solve, then the Huber problem with the threshold fixed at 1.345 x
+        the robust scale of those residuals.
     hessian : {'gauss-newton', 'exact'}
-        IPOPT only.
+        IPOPT only; 'exact' builds CasADi's exact Hessian on the mapped residual (much slower;
+        least squares only).
     max_iter : int
     progress : callable, optional
-        Called with one line per stage.
+        Called with one line per stage (and the iteration lines, if ``verbose``).
+    verbose : bool
+        Show per-iteration progress (iteration, cost, relative step, LM damping lambda) of a
+        stage once it has run for ``progress_after`` seconds [s], at most one line per
+        ``progress_interval`` seconds [s]; to ``progress`` if given, else to stderr.
+        ``False``: no iteration lines.
+    progress_after : float
+        Seconds [s] a stage runs before its iteration lines start (default 2).
+    progress_interval : float
+        Minimum seconds [s] between two iteration lines (default 0.25).
 
     Returns
     -------
@@ -251,7 +499,9 @@ def fit_tyre(data: TyreData, model: str | TyreModel = "mf61", mode: str | tuple 
         res = ModelResidual(tyre_model, stage.output, candidates, values, cache_key=key)
         theta0 = np.array([values[k] for k in candidates])
         y0, J0 = res.evaluate(U, theta0)
-        fitted = determined_coefficients(J0 * w[:, None], candidates)
+        Jw0 = J0 if np.all(w == 1.0) else J0 * w[:, None]
+        fitted = determined_from_gram(Jw0.T @ Jw0, candidates)
+        del Jw0
         held = [k for k in candidates if k not in fitted]
         idx = np.array([candidates.index(k) for k in fitted], int)
         start_jacobian = J0[:, idx]
@@ -267,28 +517,29 @@ def fit_tyre(data: TyreData, model: str | TyreModel = "mf61", mode: str | tuple 
         lo = np.array([bounds.get(k, (-np.inf, np.inf))[0] for k in fitted])
         hi = np.array([bounds.get(k, (-np.inf, np.inf))[1] for k in fitted])
         rmse_start = float(np.sqrt(np.mean((y0 - y) ** 2)))
-        if solver == "lm":
-            out = levenberg_marquardt(lambda th: (lambda yj: (yj[0] - y, yj[1]))(evaluate(th)),
-                                      x0, lo, hi, weights=w, loss=loss, max_iter=max_iter,
-                                      initial=(y0 - y, start_jacobian))
-            x, its, evals, status, ok = out.x, out.iterations, out.evaluations, out.status, out.success
+        printer = iteration_printer(stage.name, progress, verbose, progress_after, progress_interval, t0)
+
+        def exact(x0_, lo_, hi_, max_iter_):
+            return _ipopt_exact(ModelResidual(res.model, stage.output, fitted, values), U, y, w, x0_, lo_, hi_,
+                                max_iter_)
+
+        out = solve_least_squares(lambda th: (lambda yj: (yj[0] - y, yj[1]))(evaluate(th)),
+                                  lambda th: evaluate(th, False) - y, x0, lo, hi, w, loss=loss, solver=solver,
+                                  max_iter=max_iter, initial=(y0 - y, start_jacobian), progress=printer,
+                                  hessian=hessian, exact=exact)
+        x, its, evals, status, ok = out.x, out.iterations, out.evaluations, out.status, out.success
+        r, Jf = out.residual, out.jacobian
+        if out.gram is not None:
+            ci = confidence_intervals_gram(out.gram, float(np.sum((r * w) ** 2)), len(r))
         else:
-            x, its, status, ok = _ipopt(ModelResidual(res.model, stage.output, fitted, values),
-                                        U, y, w, x0, lo, hi, hessian, max_iter, loss)
-            x = np.clip(x, lo, hi)   # IPOPT relaxes bounds by ~1e-8
-            evals = its + 1
-        if solver == "lm":
-            r, Jf = out.residual, out.jacobian
-        else:
-            yf, Jf = evaluate(x)
-            r = yf - y
-        ci = confidence_intervals(Jf * w[:, None], r * w)
+            ci = confidence_intervals(Jf * w[:, None], r * w)
         values.update(dict(zip(fitted, x.tolist())))
         rng = float(np.ptp(y)) or 1.0
         sr = StageResult(stage.name, stage.channel, stage.output, fitted, held, dict(zip(fitted, x.tolist())),
                          dict(zip(fitted, x0.tolist())), dict(zip(fitted, ci.tolist())), len(sub),
                          float(np.sqrt(np.mean(r ** 2))), float(np.sqrt(np.mean(r ** 2)) / rng), rmse_start, its,
-                         evals, status, ok, time.perf_counter() - t0, group_errors(sub.inputs, r, fz_step))
+                         evals, status, ok, time.perf_counter() - t0, group_errors(sub.inputs, r, fz_step),
+                         out.jacobian_evaluations)
         results.append(sr)
         if progress is not None:
             progress(sr.line())

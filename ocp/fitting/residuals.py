@@ -2,11 +2,14 @@
 
 The model expression of one output (e.g. MF ``Fy0``) is translated to CasADi SX with the fitted
 coefficients as symbols and every other coefficient folded in as a number; CasADi's AD gives the
-Jacobian with respect to the fitted coefficients; :func:`camber.codegen.numpy_emit.numpy_function`
-turns value and Jacobian into one vectorised NumPy function.  Data stay NumPy arrays (passed as
-inputs, never baked in as constants) and are evaluated in cache-sized chunks.  The generated code
-is cached on disk (``$CAMBER_CACHE_DIR/residual``) keyed by the model, the fixed coefficient
-values and camber's source, so a repeated fit skips SymPy and CasADi altogether.
+Jacobian with respect to the fitted coefficients; :mod:`.emit` turns value and Jacobian into
+staged, vectorised NumPy code (data-only terms computed once per data set, coefficient-only terms
+once per call, the Jacobian part reusing the value part's intermediates).  Data stay NumPy arrays
+(passed as inputs, never baked in as constants) and are evaluated in cache-sized chunks.  The
+generated code is cached on disk (``$CAMBER_CACHE_DIR/residual``) keyed by the model, the fixed
+coefficient values and camber's source, so a repeated fit skips SymPy and CasADi altogether; each
+entry stores the SHA-256 of its code, which is checked before the code is executed (a mismatch is
+treated as a corrupt entry and rebuilt).
 """
 
 from __future__ import annotations
@@ -24,10 +27,11 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from camber.codegen.numpy_emit import numpy_function
 from camber.codegen.translate import to_casadi
 from camber.symbolic.errors import CamberError
 from camber.symbolic.tyres.base import STANDARD_INPUTS, TyreModel
+
+from .emit import StagedResidual, load_staged, staged_source
 
 __all__ = ["ModelResidual", "CHUNK", "fit_cache_key"]
 
@@ -50,6 +54,7 @@ def _source_digest() -> str:
         for f in sorted(Path(pkg.__file__).parent.rglob("*.py")):
             h.update(f.read_bytes())
     h.update(Path(__file__).read_bytes())
+    h.update((Path(__file__).parent / "emit.py").read_bytes())
     return h.hexdigest()
 
 
@@ -68,14 +73,22 @@ def _store(path: Path, payload: dict) -> None:
     os.replace(tmp, path)
 
 
-def _load(source: str):
-    namespace = {"np": np}
-    exec(compile(source, "<cached residual>", "exec"), namespace)
-    fn = next(v for k, v in namespace.items() if k.endswith("_numpy"))
-    fn.source = source
-    return fn
+def _digest(source: str) -> str:
+    return hashlib.sha256(source.encode()).hexdigest()
 
-CHUNK = 2048   # points per NumPy evaluation (measured: 2048-4096 best; threads did not help)
+
+def _read_entry(path: Path) -> str | None:
+    """The staged source of a cache entry if its SHA-256 matches, else None."""
+    try:
+        payload = json.loads(path.read_text())
+        source = payload["staged"]
+        if isinstance(source, str) and payload.get("sha256") == _digest(source):
+            return source
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    return None
+
+CHUNK = 8192   # points per NumPy evaluation (measured on 5*10^4 points: 8192 about 13 % faster than 4096)
 
 
 @dataclass
@@ -103,19 +116,22 @@ class ModelResidual:
     def __post_init__(self):
         self.fitted = list(self.fitted)
         self._function = None
+        self._bound = None
+        self.cache_hit = False
         if self.cache_key is not None:
             entry = _entry(self.cache_key, self.output, self.fitted)
-            if entry.exists():
+            source = _read_entry(entry) if entry.exists() else None
+            if source is not None:
                 try:
-                    sources = json.loads(entry.read_text())
-                    self._numpy, self._value = (_load(src) for src in (sources["fj"], sources["f"]))
+                    self._namespace = load_staged(source)
+                    self.cache_hit = True
                     return
-                except Exception:  # corrupt entry: rebuild it
+                except Exception:  # an entry that does not run: rebuild it
                     pass
         self._build()
         if self.cache_key is not None:
             _store(_entry(self.cache_key, self.output, self.fitted),
-                   {"fj": self._numpy.source, "f": self._value.source})
+                   {"staged": self._source, "sha256": _digest(self._source)})
 
     @property
     def function(self) -> ca.Function:
@@ -158,19 +174,20 @@ class ModelResidual:
     def _finish(self, u, th, y) -> None:
         self._function = ca.Function(f"residual_{self.output}", [u, th], [y, ca.densify(ca.jacobian(y, th))],
                                      ["u", "theta"], ["y", "J"])
-        self._numpy = numpy_function(self._function)
-        self._value = numpy_function(ca.Function(f"value_{self.output}", [u, th], [y]))
+        self._source = staged_source(self._function)
+        self._namespace = load_staged(self._source)
+
+    def bind(self, U: np.ndarray) -> StagedResidual:
+        """The residual on one 7 x N input matrix (data-only terms computed now, once)."""
+        if self._bound is None or self._bound[0] is not U:
+            self._bound = (U, StagedResidual(self._namespace, U, CHUNK))
+        return self._bound[1]
 
     def evaluate(self, U: np.ndarray, theta: np.ndarray, jacobian: bool = True):
-        """y (N,) and J (N, n_theta) at the 7 x N input matrix U, in chunks of :data:`CHUNK` points
-        (the temporaries of one chunk stay in cache)."""
-        n = U.shape[1]
-        y = np.empty(n)
-        J = np.empty((n, len(self.fitted))) if jacobian else None
-        fn = self._numpy if jacobian else self._value
-        for s in range(0, n, CHUNK):
-            out = fn(U[:, s:s + CHUNK], theta)
-            y[s:s + CHUNK] = out[0][0]
-            if jacobian:
-                J[s:s + CHUNK] = out[1].T
-        return (y, J) if jacobian else y
+        """y (N,) and J (N, n_theta) at the 7 x N input matrix U (the bound data are reused while
+        U is the same array object)."""
+        b = self.bind(U)
+        if jacobian:
+            J = b.jacobian(theta)          # the value part only if not just run at this theta
+            return b.last_value.copy(), J
+        return b.value(theta).copy()

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["StageResult", "FitResult", "confidence_intervals", "group_errors"]
+__all__ = ["StageResult", "FitResult", "confidence_intervals", "confidence_intervals_gram", "group_errors"]
 
 
 def confidence_intervals(J: np.ndarray, r: np.ndarray, level_z: float = 1.96) -> np.ndarray:
@@ -29,15 +29,36 @@ def confidence_intervals(J: np.ndarray, r: np.ndarray, level_z: float = 1.96) ->
     return out
 
 
+def confidence_intervals_gram(G: np.ndarray, ssr: float, n_points: int, level_z: float = 1.96) -> np.ndarray:
+    """:func:`confidence_intervals` from the Gram matrix G = J^T J (n, n) and the sum of squared
+    residuals ``ssr``: the same numbers without another pass over the N x n Jacobian."""
+    G = np.asarray(G, float)
+    n = G.shape[0]
+    s2 = float(ssr) / max(n_points - n, 1)
+    norms = np.sqrt(np.maximum(np.diag(G), 0.0))
+    ok = norms > 0
+    out = np.full(n, np.inf)
+    if not ok.any():
+        return out
+    A = G[np.ix_(ok, ok)] / np.outer(norms[ok], norms[ok])
+    cov = np.linalg.pinv(A, rcond=1e-12) * s2
+    out[ok] = level_z * np.sqrt(np.maximum(np.diag(cov), 0.0)) / norms[ok]
+    return out
+
+
 def group_errors(inputs: dict, residual: np.ndarray, fz_step: float, camber_step: float = np.radians(0.5)):
     """RMSE of ``residual`` per (load, camber) group: list of dicts with Fz [N], gamma [rad], n, rmse."""
-    fz = np.round(inputs["Fz"] / fz_step) * fz_step
-    g = np.round(inputs.get("gamma", np.zeros_like(fz)) / camber_step) * camber_step
-    out = []
-    for key in sorted(set(zip(fz.tolist(), g.tolist()))):
-        m = (fz == key[0]) & (g == key[1])
-        out.append({"Fz": key[0], "gamma": key[1], "n": int(m.sum()), "rmse": float(np.sqrt(np.mean(residual[m] ** 2)))})
-    return out
+    i_fz = np.round(inputs["Fz"] / fz_step).astype(np.int64)
+    i_g = np.round(inputs.get("gamma", np.zeros_like(inputs["Fz"])) / camber_step).astype(np.int64)
+    span = int(i_g.max() - i_g.min()) + 1 if i_g.size else 1
+    keys, inverse = np.unique(i_fz * span + (i_g - (i_g.min() if i_g.size else 0)), return_inverse=True)
+    inverse = inverse.ravel()
+    counts = np.bincount(inverse, minlength=len(keys))
+    ssr = np.bincount(inverse, weights=np.asarray(residual, float) ** 2, minlength=len(keys))
+    first = np.zeros(len(keys), np.int64)
+    first[inverse[::-1]] = np.arange(len(inverse))[::-1]       # one point of each group
+    return [{"Fz": float(i_fz[j] * fz_step), "gamma": float(i_g[j] * camber_step), "n": int(c),
+             "rmse": float(np.sqrt(q / c))} for j, c, q in zip(first, counts, ssr)]
 
 
 @dataclass
@@ -58,6 +79,8 @@ class StageResult:
         Root-mean-square error [N or N m]; ``nrmse`` is rmse over the channel's range.
     groups : list of dict
         RMSE per (Fz, gamma) group.
+    iterations, evaluations, jacobian_evaluations : int
+        Solver iterations, residual evaluations, Jacobian evaluations.
     """
 
     name: str
@@ -78,6 +101,7 @@ class StageResult:
     success: bool
     seconds: float
     groups: list = field(default_factory=list)
+    jacobian_evaluations: int = 0
 
     def line(self) -> str:
         return (f"{self.name:>4} {self.channel}: {self.n_points} points, {len(self.fitted)} coefficients fitted "

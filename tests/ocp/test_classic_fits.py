@@ -250,7 +250,7 @@ def appendix_a_s0() -> TyreData:
 
 
 def test_appendix_a_values_match_bundled_data():
-    tyre_data = pytest.importorskip("camber.io.tyre_data")
+    import camber.io.tyre_data as tyre_data
     fy = tyre_data.maalej1988_data()["fy_vs_slip"]
     at0 = fy.select(fy.inputs["kappa"] == 0)
     np.testing.assert_allclose(np.degrees(at0.inputs["alpha"]), list(APPENDIX_A_S0))
@@ -275,3 +275,36 @@ def test_sine_fit_beats_published_constants_on_appendix_a():
     assert st.rmse == pytest.approx(fitted, rel=1e-9)
     assert fitted < 0.25 * start
     assert fitted < 20 * LBF                                      # about 11 lbf
+
+
+def _maalej_combined() -> TyreData:
+    """Appendix A: 40 Fx points and 100 Fy points in one TyreData (the other channel NaN)."""
+    from camber.io.tyre_data import maalej1988_data
+
+    d = maalej1988_data()
+    fx, fy = d["fx_vs_slip"], d["fy_vs_slip"]
+    inputs = {k: np.concatenate([fx.inputs[k], fy.inputs[k]]) for k in fx.inputs}
+    nan_x, nan_y = np.full(len(fy), np.nan), np.full(len(fx), np.nan)
+    return TyreData(inputs, {"Fx": np.concatenate([fx.outputs["Fx"], nan_x]),
+                             "Fy": np.concatenate([nan_y, fy.outputs["Fy"]])}, source="Maalej 1988 Appendix A")
+
+
+def test_joint_dugoff_fit_takes_the_solver_options():
+    # camber fit --model dugoff passed solver= to the joint fit, which did not accept it
+    d = _maalej_combined()
+    lm = fit_classic(d, "dugoff", joint=True, solver="lm", verbose=False)
+    ip = fit_classic(d, "dugoff", joint=True, solver="ipopt", verbose=False)
+    assert lm.solver == "lm" and ip.solver == "ipopt"
+    assert ip.stage("fx").fitted == lm.stage("fx").fitted
+    for k in lm.stage("fx").fitted:
+        assert ip.values[k] == pytest.approx(lm.values[k], rel=1e-5), k
+    # the measured data: RMSE of a few per cent of each channel's range (36 and 29 lbf in docs/fitting.md)
+    for c, gain in (("fx", 0.75), ("fy", 0.25)):     # from the illustrative set: 55 -> 36 and 182 -> 29 lbf
+        st = lm.stage(c)
+        assert st.nrmse < 0.06 and st.rmse < gain * st.rmse_start, (c, st.nrmse, st.rmse, st.rmse_start)
+    hub = fit_classic(d, "dugoff", joint=True, loss="huber", verbose=False)
+    assert hub.values["C_y"] != lm.values["C_y"] and hub.values["C_y"] == pytest.approx(lm.values["C_y"], rel=0.3)
+    with pytest.raises(CamberError, match="hessian='exact'"):
+        fit_classic(d, "dugoff", joint=True, solver="ipopt", hessian="exact")
+    with pytest.raises(CamberError, match="solver"):
+        fit_classic(d, "dugoff", joint=True, solver="newton")
