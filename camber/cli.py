@@ -4,16 +4,24 @@
     camber models
     camber derive MODEL [--method M] [--params FILE] [--latex FILE] [--force]
     camber simulate MODEL --maneuver NAME [--speed M_S] [--duration S] [--params FILE]
-                    [--set NAME=VALUE ...] [--method M] [--integrator I] [--dt S] --out DIR [--force]
+                    [--set NAME=VALUE ...] [--method M] [--integrator I] [--dt S] [--output-every N]
+                    --out DIR [--force]
     camber tire eval FILE.tir --input GRID.csv --output OUT.csv [--pure] [--limits] [--mount SIDE] [--force]
     camber tire plot FILE.tir --out DIR [--pure] [--limits] [--mount SIDE] [--force]
     camber fit DATA.csv --model MODEL [--mode MODE] [--start START.tir] --out FITTED.tir [--report DIR] [--force]
     camber export MODEL --out DIR [--tire FILE.tir] [--bake-parameters] [--force]
     camber kinematics GEOMETRY --analysis NAME --out DIR [--axle AXLE] [--travel MIN MAX] [--rack MIN MAX]
                       [--points N] [--force]
+    camber stability MODEL [--params FILE] [--set NAME=VALUE ...] [--method M]
+    camber maneuvers
     camber demo [--out DIR] [--force]
 
-Bad input ends with one line on stderr naming the file, key or value, and exit status 2.
+Names of models, manoeuvres, integrators, methods and analyses may be typed with hyphens or
+underscores (``quarter-car``, ``random_road``).  Bad input ends with one line on stderr naming the
+file, key or value, and exit status 2; a file that cannot be written gives
+``camber: error: cannot write DIR/FILE: <reason>`` (status 2); Ctrl-C gives ``camber: interrupted``
+(status 130).  Commands that write several files write them whole or not at all
+(:func:`camber.outputs.output_directory`).
 """
 
 from __future__ import annotations
@@ -25,7 +33,11 @@ import time
 from pathlib import Path
 
 from camber import __version__
+from camber.outputs import check_outputs_free, describe_os_error, output_directory, write_error
 from camber.symbolic.errors import CamberError
+
+#: exit status on Ctrl-C (128 + SIGINT, as shells report it)
+EXIT_INTERRUPTED = 130
 
 
 def _progress(msg: str) -> None:
@@ -34,9 +46,29 @@ def _progress(msg: str) -> None:
 
 def _outputs_free(out: Path, names, force: bool) -> None:
     """Refuse to overwrite any of ``names`` in ``out`` unless ``force``."""
-    clash = [n for n in names if (out / n).exists()]
-    if clash and not force:
-        raise CamberError(f"{out / clash[0]}: exists; use --force to overwrite")
+    check_outputs_free(out, names, force)
+
+
+def canonical_name(value: str, valid) -> str:
+    """``value`` spelled as the entry of ``valid`` it names, hyphens and underscores being the same
+    (``'quarter-car'`` -> ``'quarter_car'``, ``'random_road'`` -> ``'random-road'``); unchanged when
+    none matches (the caller reports it)."""
+    if value in valid:
+        return value
+    key = value.replace("_", "-")
+    for v in valid:
+        if v.replace("_", "-") == key:
+            return v
+    return value
+
+
+def _positive(option: str, value, integer: bool = False):
+    if value is None:
+        return None
+    if value <= 0:
+        kind = "a positive integer" if integer else "a positive number"
+        raise CamberError(f"{option} {value:g}: must be {kind}")
+    return value
 
 
 def _overrides(items) -> dict:
@@ -66,15 +98,18 @@ def cmd_derive(args) -> int:
     from camber.codegen.files import atomic_write
     from camber.models import model
 
-    if args.latex:
-        _outputs_free(Path(args.latex).parent, [Path(args.latex).name], args.force)
+    if args.latex and Path(args.latex).exists() and not args.force:
+        raise CamberError(f"{args.latex}: exists; use --force to overwrite")
     t0 = time.perf_counter()
     m = model(args.model, args.params, method=args.method)
     print(m)
     print(f"  derived in {time.perf_counter() - t0:.3f} s")
     if args.latex:
-        with atomic_write(args.latex, force=args.force) as fh:
-            fh.write(m.latex())
+        try:
+            with atomic_write(args.latex, force=args.force) as fh:
+                fh.write(m.latex())
+        except OSError as exc:
+            raise write_error(exc, args.latex) from None
         print(f"  LaTeX written to {args.latex}")
     return 0
 
@@ -82,57 +117,107 @@ def cmd_derive(args) -> int:
 def cmd_simulate(args) -> int:
     import numpy as np
 
-    from camber.codegen.files import atomic_write
-    from camber.codegen.simulate import simulate
-    from camber.maneuvers import MANEUVERS, maneuver_inputs
-    from camber.models import compiled
-
     from camber.codegen.integrators import METHODS
-    from camber.models import model_names
+    from camber.codegen.simulate import check_memory, simulate
+    from camber.maneuvers import MANEUVERS, maneuver_inputs
+    from camber.models import compiled, model_names
     from camber.symbolic.errors import one_of
 
-    # validate every name before the (possibly slow) derivation
+    # validate every name and number before the (possibly slow) derivation
     if args.model not in model_names():
         raise one_of("model", args.model, model_names())
     if args.maneuver not in MANEUVERS:
         raise one_of("manoeuvre", args.maneuver, MANEUVERS)
     if args.integrator not in METHODS:
         raise one_of("integration method", args.integrator, METHODS)
+    _positive("--dt", args.dt)
+    _positive("--duration", args.duration)
+    _positive("--output-every", args.output_every, integer=True)
     out = Path(args.out)
     files = ["simulation.csv", "simulation.png", "summary.txt"]
     _outputs_free(out, files, args.force)
-    if args.dt <= 0:
-        raise CamberError(f"--dt: must be positive, got {args.dt}")
-    _progress(f"model {args.model}: deriving and compiling (cached after the first run)")
-    cm, hit = compiled(args.model, args.params, method=args.method)
+    cm, hit = compiled(args.model, args.params, method=args.method,
+                       progress=lambda: _progress(f"model {args.model}: deriving and compiling (cached for the next run)"))
+    if hit:
+        _progress(f"model {args.model}: loaded from the cache")
     overrides = _overrides(args.set)
     params = cm.parameter_vector(overrides)
     inputs, duration = maneuver_inputs(cm, args.maneuver, args.speed, args.duration, params=overrides)
-    t = np.linspace(0.0, duration, int(round(duration / args.dt)) + 1)
-    _progress(f"simulating '{args.maneuver}' for {duration:g} s ({args.integrator}, dt {args.dt:g} s)")
+    every = args.output_every
+    n_steps = max(every, every * int(round(duration / (args.dt * every))))
+    n_samples = n_steps // every + 1
+    # CSV, plot and summary hold about three more copies of the samples
+    check_memory(cm, n_steps, n_samples, factor=4.0)
+    t = np.linspace(0.0, n_steps * args.dt, n_samples)
+    h = t[1] / every
+    _progress(f"simulating '{args.maneuver}' for {t[-1]:g} s ({args.integrator}, dt {h:g} s"
+              + (f", every {every}th sample kept" if every > 1 else "") + ")")
     t0 = time.perf_counter()
-    res = simulate(cm, t, inputs, params=params, method=args.integrator)
+    last = [time.perf_counter()]
+
+    def report(done: float, end: float) -> None:     # long runs: a line every 5 s of wall time
+        if time.perf_counter() - last[0] > 5.0:
+            last[0] = time.perf_counter()
+            _progress(f"simulated {done:g} of {end:g} s")
+
+    res = simulate(cm, t, inputs, params=params, method=args.integrator, substeps=every, progress=report)
     wall = time.perf_counter() - t0
-    out.mkdir(parents=True, exist_ok=True)
-    res.to_csv(out / "simulation.csv", force=args.force)
     lines = [f"model {cm.name} ({'cached' if hit else 'compiled now'}), manoeuvre '{args.maneuver}': "
              f"{MANEUVERS[args.maneuver].description}",
-             f"speed {args.speed:g} m/s, {duration:g} s simulated in {wall:.3f} s wall ({args.integrator})",
+             f"speed {args.speed:g} m/s, {t[-1]:g} s simulated in {wall:.3f} s wall ({args.integrator}, "
+             f"dt {h:g} s" + (f", output every {every} steps" if every > 1 else "") + ")",
              f"{'signal':<30}{'min':>14}{'max':>14}{'rms(dev)':>14}  unit"]
     for name in res.groups["states"] + res.groups["outputs"]:
         v = res[name]
         lines.append(f"{name:<30}{v.min():>14.6g}{v.max():>14.6g}{np.std(v):>14.6g}  {res.units.get(name, '')}")
     summary = "\n".join(lines) + "\n"
-    with atomic_write(out / "summary.txt", force=args.force) as fh:
-        fh.write(summary)
-    print(summary, end="")
-    import matplotlib
+    from camber.codegen.files import atomic_write
 
-    matplotlib.use("Agg")
-    fig = res.plot(title=f"{cm.name}: {args.maneuver} at {args.speed:g} m/s")
-    with atomic_write(out / "simulation.png", "wb", force=args.force) as fh:
-        fig.savefig(fh, format="png", dpi=110)
+    with output_directory(out, files, args.force) as work:
+        res.to_csv(work / "simulation.csv", force=True)
+        with atomic_write(work / "summary.txt", force=True) as fh:
+            fh.write(summary)
+        fig = res.plot(title=f"{cm.name}: {args.maneuver} at {args.speed:g} m/s")
+        with atomic_write(work / "simulation.png", "wb", force=True) as fh:
+            fig.savefig(fh, format="png", dpi=110)
+    print(summary, end="")
     print(f"wrote {out / 'simulation.csv'}, {out / 'simulation.png'}, {out / 'summary.txt'}")
+    return 0
+
+
+def cmd_stability(args) -> int:
+    import numpy as np
+
+    from camber.codegen.integrators import stability
+    from camber.models import compiled, model_names
+    from camber.symbolic.errors import one_of
+
+    if args.model not in model_names():
+        raise one_of("model", args.model, model_names())
+    cm, hit = compiled(args.model, args.params, method=args.method,
+                       progress=lambda: _progress(f"model {args.model}: deriving and compiling (cached for the next run)"))
+    p = cm.parameter_vector(_overrides(args.set))
+    x = cm.static_equilibrium(None, p)
+    rep = stability(cm, x, None, p)
+    print(f"model {cm.name}: linearised at static equilibrium "
+          f"({', '.join(f'{n} = {v:.6g}' for n, v in zip(cm.state_names, x))})")
+    print(f"{'mode':<6}{'eigenvalue [1/s]':>28}{'frequency [Hz]':>16}{'damping [-]':>13}  mostly")
+    for i, m in enumerate(rep.modes, 1):
+        lam = m.eigenvalue
+        ev = f"{lam.real:.6g}" + (f" +/- {abs(lam.imag):.6g}j" if abs(lam.imag) > 0 else "")
+        print(f"{i:<6}{ev:>28}{m.frequency:>16.6g}{m.damping:>13.4g}  {m.state}")
+    print("largest stable step per integrator (linear stability at this state):")
+    for method in ("rk4", "euler", "semi-implicit", "cvodes"):
+        print(f"  {method:<14}{rep.describe(method)}")
+    return 0
+
+
+def cmd_maneuvers(args) -> int:
+    from camber.maneuvers import describe_maneuvers
+
+    print(f"{'manoeuvre':<13}{'kind':<7}{'duration':>9}  description; input roles (models that have them)")
+    for name, kind, duration, roles, text in describe_maneuvers():
+        print(f"{name:<13}{kind:<7}{duration:>8g}s  {text}; {roles}")
     return 0
 
 
@@ -150,14 +235,24 @@ def cmd_tire_eval(args) -> int:
         print(grid.report(), file=sys.stderr)
     n = len(grid)
     col = lambda name: grid[name] if name in grid else None
-    res = t.forces(grid["Fz"], grid["kappa"], grid["alpha"], col("gamma"), col("vx"), col("p"), col("phit"))
+    import warnings
+
+    from camber.codegen.tyre_inputs import warn_inputs
+    from camber.symbolic.errors import CamberWarning
+    warn_inputs(grid["Fz"], col("gamma"), where=str(args.input), lines=grid.lines, stacklevel=2)
+    with warnings.catch_warnings():   # said above, with the file and its line numbers
+        warnings.simplefilter("ignore", CamberWarning)
+        res = t.forces(grid["Fz"], grid["kappa"], grid["alpha"], col("gamma"), col("vx"), col("p"), col("phit"))
     columns = {"Fz": grid["Fz"], "kappa": grid["kappa"], "alpha": grid["alpha"],
                "gamma": col("gamma") if "gamma" in grid else np.zeros(n),
                "vx": col("vx") if "vx" in grid else np.full(n, t.defaults["vx"])}
     if "p" in grid:
         columns["p"] = grid["p"]
     columns.update(res)
-    write_table(args.output, columns, force=args.force)
+    try:
+        write_table(args.output, columns, force=args.force)
+    except OSError as exc:
+        raise write_error(exc, args.output) from None
     print(f"{args.output}: {n} points, columns {', '.join(columns)} (SI, ISO-W)")
     return 0
 
@@ -166,10 +261,13 @@ def cmd_tire_plot(args) -> int:
     from camber.tyre_plots import FILES, plot_tyre
     from camber.tyres import tyre
 
-    _outputs_free(Path(args.out), FILES, args.force)
+    out = Path(args.out)
+    _outputs_free(out, FILES, args.force)
     t = tyre(args.file, combined=not args.pure, limits=args.limits, mount=args.mount)
-    for path in plot_tyre(t, args.out, force=args.force, title=Path(args.file).name):
-        print(f"wrote {path}")
+    with output_directory(out, FILES, args.force) as work:
+        written = plot_tyre(t, work, force=True, title=Path(args.file).name)
+    for path in written:
+        print(f"wrote {out / Path(path).name}")
     return 0
 
 
@@ -199,30 +297,50 @@ def cmd_export(args) -> int:
         from camber.codegen.export import export_tyre_c
         from camber.tyres import tyre as load_tyre
 
-        files = export_tyre_c(load_tyre(args.model), args.out, bake_parameters=args.bake_parameters, force=args.force)
+        out = Path(args.out)
+        names = ["tyre.c", "tyre.h", "tyre_model.h", "tyre_model.c", "main.c", "Makefile", "CMakeLists.txt",
+                 "README.md"]
+        _outputs_free(out, names, args.force)
+        tyre = load_tyre(args.model)
+        with output_directory(out, names, args.force) as work:
+            files = export_tyre_c(tyre, work, bake_parameters=args.bake_parameters, force=True)
         for f in files:
-            print(f"wrote {f}")
+            print(f"wrote {out / Path(f).name}")
         print(f"build: make -C {args.out}; run: (cd {args.out} && ./tyre_eval > tyre.csv)")
         return 0
     if args.model not in model_names():
         raise one_of("model", args.model, model_names() + ["<file>.tir"])
     if args.maneuver not in MANEUVERS:
         raise one_of("manoeuvre", args.maneuver, MANEUVERS)
-    _progress(f"model {args.model}: deriving and compiling (cached after the first run)")
-    cm, _ = compiled(args.model, args.params)
+    _positive("--dt", args.dt)
+    _positive("--duration", args.duration)
+    _positive("--steps", args.steps, integer=True)
+    out = Path(args.out)
+    names = [f"{args.model}{ext}" for ext in (".c", ".h", "_model.h", "_model.c")] + [
+        "main.c", "Makefile", "CMakeLists.txt", "README.md", "maneuver_inputs.csv"]
+    _outputs_free(out, names, args.force)
+    cm, hit = compiled(args.model, args.params,
+                       progress=lambda: _progress(f"model {args.model}: deriving and compiling (cached for the next run)"))
+    if hit:
+        _progress(f"model {args.model}: loaded from the cache")
     tyre = None
     if args.tire:
         from camber.tyres import tyre as load_tyre
 
         tyre = load_tyre(args.tire)
     inputs, duration = maneuver_inputs(cm, args.maneuver, args.speed, args.duration)
-    t = np.linspace(0.0, duration, int(round(duration / args.dt)) + 1)
+    n_steps = max(1, int(round(duration / args.dt)))
+    if n_steps > 10**7:
+        raise CamberError(f"--duration {duration:g} / --dt {args.dt:g}: {n_steps:,} samples of example inputs "
+                          "(maneuver_inputs.csv) is too many; at most 10,000,000")
+    t = np.linspace(0.0, duration, n_steps + 1)
     U = np.vstack([np.asarray(inputs[n](t), float) if n in inputs else np.zeros(t.size) for n in cm.input_names])
     _progress(f"generating C for {args.model}" + (f" with tyre {args.tire}" if args.tire else ""))
-    files = export_c(cm, args.out, steps=args.steps, bake_parameters=args.bake_parameters, tyre=tyre,
-                     inputs=U, t=t, force=args.force)
+    with output_directory(out, names, args.force) as work:
+        files = export_c(cm, work, steps=args.steps, bake_parameters=args.bake_parameters, tyre=tyre,
+                         inputs=U, t=t, force=True)
     for f in files:
-        print(f"wrote {f}")
+        print(f"wrote {out / Path(f).name}")
     print(f"build: make -C {args.out}; run: (cd {args.out} && ./{cm.name}_sim maneuver_inputs.csv)")
     return 0
 
@@ -296,8 +414,6 @@ def cmd_kinematics(args) -> int:
     else:
         names = [n for a in axles for n in [f"{analysis}_{a}.csv"] + figure_files(analysis, a)]
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise CamberError(f"{out}: exists and is not a directory")
     _outputs_free(out, names, args.force)
 
     suspension = KinematicSuspension(geometry)
@@ -309,11 +425,9 @@ def cmd_kinematics(args) -> int:
     if analysis == "sensitivity":
         at = (args.at or 0.0) * 1e-3
         results = [hardpoint_sensitivity(suspension, a, travel=at) for a in axles]
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-            written = [r.to_csv(out / f"sensitivity_{a}.csv", force=args.force) for r, a in zip(results, axles)]
-        except OSError as exc:
-            raise CamberError(f"{exc.filename or out}: cannot write: {exc.strerror}") from None
+        with output_directory(out, names, args.force) as work:
+            written = [r.to_csv(work / f"sensitivity_{a}.csv", force=True) for r, a in zip(results, axles)]
+        written = [out / Path(w).name for w in written]
         for r in results:
             print(f"hardpoint sensitivity of {r.corner} at travel {at * 1e3:+g} mm ({r.source}); largest effects, "
                   f"per mm of hardpoint motion:")
@@ -333,13 +447,11 @@ def cmd_kinematics(args) -> int:
                                           operating_point=table.operating_point, track=table.track,
                                           wheelbase=table.wheelbase)
         _progress(f"derivatives of {', '.join(table.wheels)} in {time.perf_counter() - t0:.2f} s")
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-            written = [write_derivative_table(table, out / names[0], force=args.force),
-                       write_derivative_table(table, out / names[1], force=args.force, axes="SAE", length_unit="in"),
-                       plot_derivative_table(table, out / names[2], force=args.force)]
-        except OSError as exc:
-            raise CamberError(f"{exc.filename or out}: cannot write: {exc.strerror}") from None
+        with output_directory(out, names, args.force) as work:
+            written = [write_derivative_table(table, work / names[0], force=True),
+                       write_derivative_table(table, work / names[1], force=True, axes="SAE", length_unit="in"),
+                       plot_derivative_table(table, work / names[2], force=True)]
+        written = [out / Path(w).name for w in written]
         print(derivative_table_text(table))
         print(f"wrote {', '.join(str(p) for p in written)} (SAE axes, inches: {names[1]})")
         return 0
@@ -352,14 +464,12 @@ def cmd_kinematics(args) -> int:
     for a in axles:                                   # every sweep first: a failure writes nothing
         _progress(f"{analysis}, {a} axle: solving the closure along the sweep")
         results.append(run(a))
-    try:
-        out.mkdir(parents=True, exist_ok=True)
+    with output_directory(out, names, args.force) as work:
         written = []
         for curves in results:
-            written.append(curves.to_csv(out / f"{analysis}_{curves.axle}.csv", force=args.force))
-            written += plot_curves(curves, out, force=args.force, geometry=geometry)
-    except OSError as exc:
-        raise CamberError(f"{exc.filename or out}: cannot write: {exc.strerror}") from None
+            written.append(curves.to_csv(work / f"{analysis}_{curves.axle}.csv", force=True))
+            written += plot_curves(curves, work, force=True, geometry=geometry)
+    written = [out / Path(w).name for w in written]
     for curves in results:
         print(summary_table(curves))
     print(f"wrote {len(written)} files in {out}: {', '.join(p.name for p in written)}")
@@ -376,9 +486,9 @@ def cmd_demo(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     from camber.maneuvers import MANEUVERS
 
-    p = argparse.ArgumentParser(prog="camber", description="Ground-vehicle dynamics: derive, compile, simulate.")
+    p = _Parser(prog="camber", description="Ground-vehicle dynamics: derive, compile, simulate.")
     p.add_argument("--version", action="version", version=f"camber {__version__}")
-    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
     s = sub.add_parser("models", help="list the bundled models and their degrees of freedom")
     s.set_defaults(func=cmd_models)
@@ -402,12 +512,25 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override one parameter (SI value), e.g. --set k_s=30000; repeatable")
     s.add_argument("--method", default="lagrange", help="equation formulation: lagrange or newton-euler")
     s.add_argument("--integrator", default="rk4", help="rk4 (default), semi-implicit, euler or cvodes")
+    s.add_argument("--output-every", type=int, default=1, metavar="N",
+                   help="keep every N-th step in the output (decimation for long runs; default 1)")
     s.add_argument("--out", required=True, help="output directory")
     s.add_argument("--force", action="store_true", help="overwrite existing output")
     s.set_defaults(func=cmd_simulate)
 
+    s = sub.add_parser("stability", help="modes at static equilibrium and the largest stable step per integrator")
+    s.add_argument("model")
+    s.add_argument("--params", help="parameter set (TOML) replacing the bundled one")
+    s.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="override one parameter (SI value); repeatable")
+    s.add_argument("--method", default="lagrange", help="equation formulation: lagrange or newton-euler")
+    s.set_defaults(func=cmd_stability)
+
+    s = sub.add_parser("maneuvers", help="list the manoeuvres and the input roles each needs")
+    s.set_defaults(func=cmd_maneuvers)
+
     tire = sub.add_parser("tire", help="tyre models: evaluate a .tir file on a grid, or plot it")
-    tsub = tire.add_subparsers(dest="tire_command", metavar="SUBCOMMAND")
+    tsub = tire.add_subparsers(dest="tire_command", metavar="SUBCOMMAND", parser_class=_Parser)
     for name, helptext in (("eval", "evaluate on the points of a CSV grid"), ("plot", "standard tyre plots (PNG)")):
         t = tsub.add_parser(name, help=helptext)
         t.add_argument("file", help=".tir file (bundled ones by name) or a classic model name")
@@ -484,30 +607,111 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with camber's one-line errors (``camber: error: ...``, status 2)."""
+
+    def error(self, message):  # noqa: D401 - argparse's interface
+        print(f"camber: error: {self.prog.split(' ', 1)[-1] + ': ' if ' ' in self.prog else ''}{message} "
+              f"(see {self.prog} --help)", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def _option_names(parser: argparse.ArgumentParser) -> dict:
+    """dest -> how the user typed it (``'--dt'``, ``'MODEL'``), over every sub-parser."""
+    names = {}
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sp in action.choices.values():
+                names.update(_option_names(sp))
+        elif action.option_strings:
+            names.setdefault(action.dest, max(action.option_strings, key=len))
+    return names
+
+
+def _check_numbers(args, names: dict) -> None:
+    """Every numeric option must be finite (``--dt nan``, ``--speed inf`` are refused by name)."""
+    for dest, value in vars(args).items():
+        values = value if isinstance(value, list) else [value]
+        for v in values:
+            if isinstance(v, float) and not math.isfinite(v):
+                raise CamberError(f"{names.get(dest, dest)} {v}: must be a finite number")
+
+
+def _canonical_names(args) -> None:
+    """Accept hyphens for underscores and the reverse in every typed name."""
+    from camber.maneuvers import MANEUVERS
+
+    if getattr(args, "maneuver", None) is not None:
+        args.maneuver = canonical_name(args.maneuver, MANEUVERS)
+    if getattr(args, "integrator", None) is not None:
+        from camber.codegen.integrators import METHODS
+
+        args.integrator = canonical_name(args.integrator, METHODS)
+    if getattr(args, "method", None) is not None:
+        from camber.symbolic.mechanics import METHODS as FORMULATIONS
+
+        args.method = canonical_name(args.method, FORMULATIONS)
+    if getattr(args, "analysis", None) is not None:
+        from camber.kinematics import ANALYSES
+
+        args.analysis = canonical_name(args.analysis, ANALYSES)
+    if getattr(args, "command", None) in ("derive", "simulate", "export", "stability") and args.model:
+        from camber.models import model_names
+
+        args.model = canonical_name(args.model, model_names())
+    if getattr(args, "command", None) == "kinematics" and not Path(args.geometry).exists():
+        from camber.kinematics import bundled_geometries
+
+        args.geometry = canonical_name(args.geometry, bundled_geometries())
+    if getattr(args, "command", None) == "tire" and getattr(args, "file", None) and not Path(args.file).exists():
+        from camber.tyres import bundled_tyre_files, classic_names
+
+        args.file = canonical_name(args.file, classic_names() + bundled_tyre_files())
+
+
+def _is_interrupt(exc: BaseException) -> bool:
+    """CasADi turns Ctrl-C inside its C++ code into a RuntimeError that says so."""
+    return isinstance(exc, RuntimeError) and "KeyboardInterrupt" in str(exc)
+
+
 def main(argv=None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if not getattr(args, "func", None):
-        parser.print_help()
-        return 0
-    import warnings
-
-    from camber.symbolic.errors import CamberWarning
-
-    def show(message, category, *_args, **_kwargs):
-        print(f"[camber] warning: {message}", file=sys.stderr)
-
+    """Run the command line; returns the exit status (0, 2 on bad input, 130 on Ctrl-C)."""
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("always", CamberWarning)
-            previous, warnings.showwarning = warnings.showwarning, show
-            try:
-                return args.func(args)
-            finally:
-                warnings.showwarning = previous
-    except CamberError as exc:
-        print(f"camber: error: {exc}", file=sys.stderr)
-        return 2
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if not getattr(args, "func", None):
+            parser.print_help()
+            return 0
+        import warnings
+
+        from camber.symbolic.errors import CamberWarning
+
+        def show(message, category, *_args, **_kwargs):
+            print(f"[camber] warning: {message}", file=sys.stderr)
+
+        try:
+            _check_numbers(args, _option_names(parser))
+            _canonical_names(args)
+            with warnings.catch_warnings():
+                warnings.simplefilter("always", CamberWarning)
+                previous, warnings.showwarning = warnings.showwarning, show
+                try:
+                    return args.func(args)
+                finally:
+                    warnings.showwarning = previous
+        except CamberError as exc:
+            print(f"camber: error: {exc}", file=sys.stderr)
+            return 2
+        except OSError as exc:          # one path for every command: the target named, not a temporary
+            print(f"camber: error: {describe_os_error(exc)}", file=sys.stderr)
+            return 2
+        except RuntimeError as exc:
+            if _is_interrupt(exc):
+                raise KeyboardInterrupt from None
+            raise
+    except KeyboardInterrupt:
+        print("camber: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":  # pragma: no cover

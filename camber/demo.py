@@ -37,15 +37,9 @@ def _modes(A: np.ndarray) -> list[tuple[float, float, float]]:
 
 
 def _save_plot(result, path: Path, names, title: str, force: bool) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig = result.plot(names, title=title)
+    fig = result.plot(names, title=title)   # a Figure, no pyplot: the caller's backend is untouched
     with atomic_write(path, "wb", force=force) as fh:
         fig.savefig(fh, format="png", dpi=100)
-    plt.close(fig)
 
 
 def _tyre_section(out: Path, force: bool) -> list[str]:
@@ -84,7 +78,7 @@ def _tyre_section(out: Path, force: bool) -> list[str]:
     return lines + rows + ["", f"![{DEMO_CLASSIC}](tyres/{DEMO_CLASSIC}/tyre_fy_alpha.png)", ""]
 
 
-def _fit_section(out: Path, force: bool, progress) -> list[str]:
+def _fit_section(out: Path, force: bool, progress, final: Path | None = None) -> list[str]:
     """MF 6.1 fitted to synthetic data from a bundled .tir (perturbed start), with its report; and
     the classic models fitted to the 1988 Appendix A data."""
     from camber.fitting import fit
@@ -103,8 +97,13 @@ def _fit_section(out: Path, force: bool, progress) -> list[str]:
         tir.set(k, 1.2 * truth[k])
     tir.write(start_tir, force=True)
     t0 = time.perf_counter()
-    result = fit(data, "mf61", "all", start=start_tir, out=out / "fit" / "mf61_fitted.tir", report=out / "fit" / "mf61",
+    from camber.fit_report import write_report
+
+    result = fit(data, "mf61", "all", start=start_tir, out=out / "fit" / "mf61_fitted.tir",
                  force=True, progress=lambda line: progress("   " + line.strip()))
+    # the report names the fitted file where it will be, not in the temporary directory
+    write_report(result, data, out / "fit" / "mf61", force=True,
+                 written=(final if final is not None else out) / "fit" / "mf61_fitted.tir")
     t_fit = time.perf_counter() - t0
     noise = {c: 0.01 * float(np.max(np.abs(data.outputs[c]))) for c in data.outputs}
     lines += [f"{len(data)} points generated from `{DEMO_TIR}` (pure lateral, pure longitudinal and combined sweeps at "
@@ -313,14 +312,25 @@ def _maalej_2d(maalej, yz: dict) -> dict:
 
 
 def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = print) -> Path:
-    """Run the demo into directory ``out``; return the path of the report."""
-    out = Path(out)
-    clash = [f for f in FILES if (out / f).exists()]
-    if clash and not force:
-        from camber.symbolic.errors import CamberError
+    """Run the demo into directory ``out``; return the path of the report.
 
-        raise CamberError(f"{out / clash[0]}: exists; use --force to overwrite")
-    out.mkdir(parents=True, exist_ok=True)
+    Everything is written into a temporary sibling directory and moved into ``out`` at the end
+    (:func:`camber.outputs.output_directory`): an error or Ctrl-C leaves ``out`` as it was, and with
+    ``force`` the previous demo's files are replaced only once the new ones are complete.
+    """
+    from camber.outputs import output_directory
+
+    out = Path(out)
+    with output_directory(out, FILES, force) as work:
+        _run_demo(work, out, progress)
+    report = out / "report.md"
+    progress(f"wrote {report}")
+    return report
+
+
+def _run_demo(out: Path, final: Path, progress: Callable[[str], None]) -> None:
+    """The demo's work, written into the (temporary) directory ``out``; ``final`` is where it will be."""
+    force = True     # ``out`` is fresh: nothing of the user's is in it
     t_start = time.perf_counter()
     lines = ["# camber demo", ""]
 
@@ -424,7 +434,7 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
 
     # 6. fitting --------------------------------------------------------------------------------
     progress("6/8 fitting: MF 6.1 to synthetic rig data; Pacejka 1987 and the polynomial to Maalej's data")
-    lines += _fit_section(out, force, progress)
+    lines += _fit_section(out, force, progress, final)
 
     # 7. C export -------------------------------------------------------------------------------
     progress("7/8 C export: the quarter car built with make and run natively")
@@ -434,8 +444,5 @@ def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = p
     progress(f"8/8 suspension kinematics of the bundled '{DEMO_GEOMETRY}' geometry and its suspension derivatives")
     lines += _kinematics_section(out, force)
     lines += [f"Total demo time {time.perf_counter() - t_start:.1f} s.", ""]
-    report = out / "report.md"
-    with atomic_write(report, force=force) as fh:
+    with atomic_write(out / "report.md", force=force) as fh:
         fh.write("\n".join(lines))
-    progress(f"wrote {report}")
-    return report

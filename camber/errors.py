@@ -1,5 +1,5 @@
-"""Re-export of camber's error type (defined in :mod:`camber.symbolic.errors`)."""
+"""Re-export of camber's error and warning types (defined in :mod:`camber.symbolic.errors`)."""
 
-from camber.symbolic.errors import CamberError, one_of
+from camber.symbolic.errors import CamberError, CamberWarning, one_of
 
-__all__ = ["CamberError", "one_of"]
+__all__ = ["CamberError", "CamberWarning", "one_of"]

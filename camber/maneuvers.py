@@ -18,7 +18,7 @@ from camber.codegen import road
 from camber.codegen.compiled import CompiledModel
 from camber.symbolic.errors import CamberError, one_of
 
-__all__ = ["MANEUVERS", "maneuver_inputs", "road_inputs"]
+__all__ = ["MANEUVERS", "maneuver_inputs", "road_inputs", "canonical_maneuver", "describe_maneuvers"]
 
 #: road-height input -> which axle's distance behind the front axle [m] it sees, per model
 ROAD_INPUTS: dict[str, dict[str, Callable[[dict], float]]] = {
@@ -49,6 +49,27 @@ MANEUVERS = {m.name: m for m in [
 ]}
 
 
+def canonical_maneuver(name: str) -> str:
+    """The manoeuvre ``name`` names, hyphens and underscores alike (``'random_road'``)."""
+    if isinstance(name, str) and name not in MANEUVERS:
+        for m in MANEUVERS:
+            if m.replace("_", "-") == name.replace("_", "-"):
+                return m
+    return name
+
+
+def describe_maneuvers() -> list[tuple[str, str, float, str, str]]:
+    """(name, kind, default duration [s], input roles and the models that have them, description)."""
+    out = []
+    for m in MANEUVERS.values():
+        if m.kind == "road":
+            roles = "road height under each wheel (" + ", ".join(ROAD_INPUTS) + ")"
+        else:
+            roles = "wheel actuator force (" + ", ".join(BENCH_INPUTS) + ")"
+        out.append((m.name, m.kind, m.duration, roles, m.description))
+    return out
+
+
 def _profile(name: str, length: float) -> road.RoadProfile:
     if name == "bump":
         return road.bump()
@@ -66,7 +87,7 @@ def road_inputs(cm: CompiledModel, profile: road.RoadProfile, speed: float, para
     if cm.name not in ROAD_INPUTS:
         raise CamberError(f"model '{cm.name}' has no road inputs")
     p = dict(zip(cm.parameter_names, cm.parameter_vector(params)))
-    return {inp: profile.at_speed(speed, offset=-lag(p)) for inp, lag in ROAD_INPUTS[cm.name].items()}
+    return {inp: profile.at_speed(speed, offset=0.0 - lag(p) + 0.0) for inp, lag in ROAD_INPUTS[cm.name].items()}
 
 
 def maneuver_inputs(cm: CompiledModel, name: str, speed: float = 10.0, duration: float | None = None,
@@ -85,6 +106,7 @@ def maneuver_inputs(cm: CompiledModel, name: str, speed: float = 10.0, duration:
     params : dict, optional
         Parameter overrides (the wheelbase of the half car comes from them).
     """
+    name = canonical_maneuver(name)
     if name not in MANEUVERS:
         raise one_of("manoeuvre", name, MANEUVERS)
     m = MANEUVERS[name]
@@ -98,6 +120,7 @@ def maneuver_inputs(cm: CompiledModel, name: str, speed: float = 10.0, duration:
         kind = {"bench": "sine", "bench-step": "step", "bench-sweep": "sweep"}[name]
         freq = 20.0 if kind == "sweep" else 2.0
         return {BENCH_INPUTS[cm.name]: road.bench_force(1000.0, freq, kind=kind)}, duration
+    speed = float(speed)
     if not np.isfinite(speed) or speed <= 0:
         raise CamberError(f"--speed: must be positive for road manoeuvres, got {speed}")
     profile = _profile(name, speed * duration + 20.0)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 from importlib import metadata
 from pathlib import Path
+from typing import Callable
 
 import sympy
 
@@ -16,12 +17,29 @@ from camber.symbolic.model import Model
 from camber.symbolic.parameters import ParameterSet
 from camber.symbolic.vehicles import MODELS, build
 
-__all__ = ["model", "compiled", "model_names", "load_parameters", "describe_models"]
+__all__ = ["model", "compiled", "model_names", "load_parameters", "describe_models", "canonical_model_name"]
 
 
 def model_names() -> list[str]:
     """Names of the bundled models."""
     return list(MODELS)
+
+
+def canonical_model_name(name: str) -> str:
+    """The bundled model ``name`` names, hyphens and underscores alike (``'quarter-car'``)."""
+    if isinstance(name, str) and name not in MODELS:
+        for m in MODELS:
+            if m.replace("_", "-") == name.replace("_", "-"):
+                return m
+    return name
+
+
+def _canonical_method(method: str) -> str:
+    if isinstance(method, str) and method not in METHODS:
+        for m in METHODS:
+            if m.replace("_", "-") == method.replace("_", "-"):
+                return m
+    return method
 
 
 def load_parameters(path: str | Path | None) -> ParameterSet | None:
@@ -44,7 +62,10 @@ def model(name: str, parameters: ParameterSet | str | Path | None = None, method
     parameters : ParameterSet or path, optional
         Parameter set (default the bundled one for the model).
     method : {'lagrange', 'newton-euler'}
+
+    Names may use hyphens or underscores (``'quarter-car'``, ``'newton_euler'``).
     """
+    name, method = canonical_model_name(name), _canonical_method(method)
     if not isinstance(parameters, ParameterSet):
         parameters = load_parameters(parameters)
     return build(name, parameters, method=method)
@@ -63,17 +84,28 @@ def _source_digest() -> str:
 
 
 def compiled(name: str, parameters: ParameterSet | str | Path | None = None,
-             method: str = "lagrange") -> tuple[CompiledModel, bool]:
+             method: str = "lagrange", progress: Callable[[], None] | None = None) -> tuple[CompiledModel, bool]:
     """The compiled model ``name``, from the on-disk cache when the same description was compiled before.
 
     The key hashes the model name, method, parameter set and the source of ``camber.symbolic`` and
     ``camber.codegen``, so a hit skips both derivation and compilation.
+
+    Parameters
+    ----------
+    name : str
+        One of :func:`model_names` (hyphens or underscores).
+    parameters : ParameterSet or path, optional
+        Parameter set (default the bundled one).
+    method : {'lagrange', 'newton-euler'}
+    progress : callable, optional
+        Called (no arguments) just before deriving and compiling, i.e. only on a cache miss.
 
     Returns
     -------
     (CompiledModel, bool)
         The model and whether it came from the cache.
     """
+    name, method = canonical_model_name(name), _canonical_method(method)
     if name not in MODELS:
         raise one_of("model", name, MODELS)
     if method not in METHODS:
@@ -86,7 +118,13 @@ def compiled(name: str, parameters: ParameterSet | str | Path | None = None,
     except metadata.PackageNotFoundError:  # pragma: no cover - running from a source tree
         version = "source"
     key = "|".join([name, method, ptext, _source_digest(), version, sympy.__version__])
-    return cached("model", key, lambda: compile_model(build(name, parameters, method=method)))
+
+    def build_now() -> CompiledModel:
+        if progress is not None:
+            progress()
+        return compile_model(build(name, parameters, method=method))
+
+    return cached("model", key, build_now)
 
 
 def describe_models() -> list[tuple[str, int, str]]:

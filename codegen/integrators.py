@@ -16,13 +16,18 @@ Fixed-step methods are one CasADi Function per step, ``step(x, u0, um, u1, p, h)
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import casadi as ca
+import numpy as np
 
 from camber.symbolic.errors import one_of
 
 from .compiled import CompiledModel
 
-__all__ = ["METHODS", "step_function", "trajectory_function"]
+__all__ = ["METHODS", "step_function", "trajectory_function", "ray_stability_limit", "stability", "stability_of",
+           "StabilityReport", "Mode"]
 
 METHODS = ("rk4", "semi-implicit", "euler", "cvodes")
 
@@ -113,3 +118,167 @@ def trajectory_function(cm: CompiledModel, method: str, n_steps: int, **options)
     H = ca.MX.sym("h")
     X = acc(X0, U0, Um, U1, ca.repmat(P, 1, n_steps), ca.repmat(H, 1, n_steps))
     return ca.Function("trajectory", [X0, U0, Um, U1, P, H], [X], ["x0", "U0", "Um", "U1", "p", "h"], ["X"])
+
+
+# ------------------------------------------------------------------------------------------------
+# linear stability of the fixed-step methods
+# ------------------------------------------------------------------------------------------------
+
+#: Taylor coefficients of each explicit method's stability function R(z) (x+ = R(h A) x on x' = A x)
+STABILITY_POLYNOMIALS = {"euler": (1.0, 1.0), "rk4": (1.0, 1.0, 1 / 2, 1 / 6, 1 / 24)}
+
+#: semi-implicit (backward) Euler is stable at any step on a linear model; its accuracy limit is
+#: h |lambda| <= this for the fastest mode (amplitude error of an undamped mode under 2 % per step)
+SEMI_IMPLICIT_ACCURACY = 0.2
+
+
+def ray_stability_limit(method: str, eigenvalue: complex) -> float:
+    """Largest step h [s] with ``|R(h lambda)| <= 1`` along the ray of one eigenvalue.
+
+    The boundary of the method's stability region is found where it crosses the ray
+    ``z = s lambda / |lambda|``: the smallest positive root of ``(|R(s w)|^2 - 1) / s``, a real
+    polynomial in s (degree 1 for explicit Euler, 7 for RK4).  Explicit Euler gives the closed form
+    ``h = -2 Re(lambda) / |lambda|^2`` (Maalej 1988, Eq. 5.21: ``2 zeta / omega``).
+
+    Parameters
+    ----------
+    method : {'euler', 'rk4', 'semi-implicit', 'cvodes'}
+    eigenvalue : complex
+        An eigenvalue of the Jacobian d(x')/dx [1/s].
+
+    Returns
+    -------
+    float
+        The step limit [s]; ``inf`` for a zero eigenvalue, for 'semi-implicit' (A-stable) and
+        'cvodes' (adaptive), and for a mode that grows in the model itself (Re > 0, where no step
+        makes it decay); 0 when no positive step is stable (explicit Euler on an undamped mode).
+    """
+    lam = complex(eigenvalue)
+    r = abs(lam)
+    if method in ("semi-implicit", "cvodes") or r == 0.0:
+        return math.inf
+    if method not in STABILITY_POLYNOMIALS:
+        raise one_of("integration method", method, METHODS)
+    w = lam / r
+    if w.real > 1e-12:
+        return math.inf
+    c = np.asarray(STABILITY_POLYNOMIALS[method]) * w ** np.arange(len(STABILITY_POLYNOMIALS[method]))
+    q = np.convolve(c, np.conj(c)).real            # |P(s)|^2 as a real polynomial, lowest power first
+    q[0] = 0.0                                     # ... minus 1: q(0) = 0, so s divides it
+    q[np.abs(q) < 1e-12 * np.max(np.abs(q))] = 0.0  # round-off of terms that vanish exactly
+    k = int(np.flatnonzero(q)[0])                  # q = s^k (q_k + q_(k+1) s + ...)
+    if q[k] > 0:                                   # |R| > 1 for every small step
+        return 0.0
+    roots = np.roots(q[k:][::-1])
+    pos = [z.real for z in roots if abs(z.imag) <= 1e-9 * max(1.0, abs(z)) and z.real > 0]
+    return min(pos) / r if pos else math.inf
+
+
+@dataclass
+class Mode:
+    """One eigenvalue of the linearised model (a complex pair counts once).
+
+    Attributes
+    ----------
+    eigenvalue : complex  [1/s]
+    frequency : float     undamped natural frequency |lambda| / 2 pi [Hz]
+    damping : float       damping ratio -Re(lambda) / |lambda| [-]
+    state : str           the state that dominates the eigenvector
+    """
+
+    eigenvalue: complex
+    frequency: float
+    damping: float
+    state: str
+
+
+@dataclass
+class StabilityReport:
+    """Modes of a model at an operating point and the largest stable step of each integrator.
+
+    Attributes
+    ----------
+    modes : list of Mode
+        Stiffest (largest |lambda|) first.
+    limits : dict
+        ``method -> (largest stable step [s], Mode that sets it or None)``; ``inf`` when the method
+        has no limit ('semi-implicit' on linear models, 'cvodes' adaptive).
+    accuracy : float
+        Semi-implicit accuracy limit [s]: ``SEMI_IMPLICIT_ACCURACY / max |lambda|``.
+    """
+
+    modes: list
+    limits: dict
+    accuracy: float
+
+    def step(self, method: str) -> float:
+        """The largest stable step [s] of ``method`` (the accuracy limit for 'semi-implicit')."""
+        if method == "semi-implicit":
+            return self.accuracy
+        return self.limits[method][0]
+
+    def describe(self, method: str) -> str:
+        """``'0.0342 s (mode 11.9 Hz, damping 0.45, mostly zdot_u)'`` for messages."""
+        if method == "cvodes":
+            return "adaptive (CVODES chooses its own steps)"
+        if method == "semi-implicit":
+            fastest = self.modes[0] if self.modes else None
+            where = f" (fastest mode {fastest.frequency:.3g} Hz)" if fastest else ""
+            return (f"unconditionally stable on linear models; accuracy limit {_fmt_h(self.accuracy)}{where}")
+        h, mode = self.limits[method]
+        if mode is None:
+            return _fmt_h(h)
+        return f"{_fmt_h(h)} (mode {mode.frequency:.3g} Hz, damping {mode.damping:.3g}, mostly {mode.state})"
+
+
+def _fmt_h(h: float) -> str:
+    return "no limit" if math.isinf(h) else f"{h:.4g} s"
+
+
+def stability(cm: CompiledModel, x=None, u=None, p=None) -> StabilityReport:
+    """Eigenvalues of the Jacobian d(x')/dx at a state and each integrator's largest stable step.
+
+    Parameters
+    ----------
+    cm : CompiledModel
+    x : array_like, optional
+        State (SI); default the static equilibrium under ``u``.
+    u : array_like, optional
+        Inputs (SI); default zero.
+    p : dict or array_like, optional
+        Parameter overrides or a full vector.
+
+    Returns
+    -------
+    StabilityReport
+        For a nonlinear model the limits hold near ``x`` (e.g. while every tyre touches the road).
+    """
+    p = cm.parameter_vector(p)
+    u = np.zeros(cm.n_inputs) if u is None else np.asarray(u, float)
+    x = cm.static_equilibrium(u, p) if x is None else np.asarray(x, float)
+    return stability_of(cm, np.array(cm.jac_x(x, u, p), float).reshape(cm.n_states, cm.n_states))
+
+
+def stability_of(cm: CompiledModel, A: np.ndarray) -> StabilityReport:
+    """:func:`stability` from a Jacobian ``A = d(x')/dx`` [1/s] already evaluated (n_states x n_states)."""
+    lam, vec = np.linalg.eig(np.asarray(A, float))
+    scale = max(float(np.max(np.abs(lam))), 1e-300)
+    modes = []
+    for i in np.argsort(-np.abs(lam)):
+        l = complex(lam[i])
+        if l.imag < -1e-9 * scale or abs(l) <= 1e-9 * scale:   # one of each pair; drop zero modes
+            continue
+        r = abs(l)
+        modes.append(Mode(l, r / (2 * np.pi), -l.real / r, cm.state_names[int(np.argmax(np.abs(vec[:, i])))]))
+    limits = {}
+    for method in ("rk4", "euler"):
+        best, which = math.inf, None
+        for m in modes:
+            h = ray_stability_limit(method, m.eigenvalue)
+            if h < best:
+                best, which = h, m
+        limits[method] = (best, which)
+    limits["semi-implicit"] = (math.inf, None)
+    limits["cvodes"] = (math.inf, None)
+    accuracy = SEMI_IMPLICIT_ACCURACY / modes[0].frequency / (2 * np.pi) if modes else math.inf
+    return StabilityReport(modes, limits, accuracy)

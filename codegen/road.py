@@ -118,6 +118,10 @@ class TimeInput:
         ``derivative(t)`` -> time derivative of the signal at ``t`` [s] (signal units / s).
     name : str
         Human-readable description, used in reports and plots.
+    shortest_period : float, optional
+        Duration [s] of the signal's shortest feature (a bump's passage, a sine's period), or
+        ``None`` when it has none that a coarse time step could skip over (a step).  Simulations
+        warn when fewer than a few steps cover it.
     """
 
     def __init__(
@@ -125,10 +129,12 @@ class TimeInput:
         value: Callable[[np.ndarray], np.ndarray],
         derivative: Callable[[np.ndarray], np.ndarray],
         name: str,
+        shortest_period: float | None = None,
     ) -> None:
         self._value = value
         self._derivative = derivative
         self.name = str(name)
+        self.shortest_period = shortest_period
 
     def __call__(self, t: ArrayLike) -> np.ndarray:
         """Signal value at time ``t`` [s]."""
@@ -203,6 +209,12 @@ class RoadProfile:
     def __call__(self, x: ArrayLike) -> np.ndarray:
         return self.height(x)
 
+    def shortest_feature(self) -> float | None:
+        """Length [m] of the profile's shortest feature (a bump's length, a sine's wavelength, the
+        shortest wavelength of a random road), or ``None`` if it has none that a vehicle could be
+        simulated straight over with a coarse time step (a step: its height is never missed)."""
+        return None
+
     def at_speed(self, speed: float, offset: float = 0.0) -> TimeInput:
         """The profile seen by a tyre moving along the road at constant speed.
 
@@ -228,7 +240,9 @@ class RoadProfile:
         def rate(t: np.ndarray) -> np.ndarray:
             return v * self.slope(x0 + v * t)
 
-        return TimeInput(value, rate, f"{self.name} at {v:g} m/s from x = {x0:g} m")
+        feature = self.shortest_feature()
+        period = feature / abs(v) if feature is not None and v != 0.0 else None
+        return TimeInput(value, rate, f"{self.name} at {v:g} m/s from x = {x0:g} m", shortest_period=period)
 
     def __repr__(self) -> str:
         return f"<{type(self).__name__} {self.name!r}>"
@@ -275,6 +289,9 @@ class _Bump(RoadProfile):
         s = (x - self.start) / self.length
         return s, (s >= 0.0) & (s <= 1.0)
 
+    def shortest_feature(self) -> float:
+        return self.length
+
     def height(self, x: ArrayLike) -> np.ndarray:
         s, inside = self._phase(_array(x))
         return np.where(inside, 0.5 * self.bump_height * (1.0 - np.cos(2.0 * np.pi * s)), 0.0)
@@ -291,6 +308,9 @@ class _Sine(RoadProfile):
         self.amplitude = amplitude
         self.wavelength = wavelength
         self.start = start
+
+    def shortest_feature(self) -> float:
+        return self.wavelength
 
     def height(self, x: ArrayLike) -> np.ndarray:
         x = _array(x)
@@ -352,6 +372,14 @@ class SampledProfile(RoadProfile):
         self.h = hs
         self.periodic = bool(periodic)
         self._dhdx = np.diff(hs) / np.diff(xs)
+
+    def shortest_feature(self) -> float:
+        """The shortest wavelength [m]: ``1 / n_max`` of a generated band (``iso8608``), else two
+        sample spacings (the shortest wavelength the samples can hold)."""
+        band = getattr(self, "band", None)
+        if band is not None:
+            return 1.0 / float(band[1])
+        return 2.0 * float(np.min(np.diff(self.x)))
 
     def _wrap(self, x: np.ndarray) -> np.ndarray:
         if not self.periodic:
@@ -697,6 +725,7 @@ def bench_force(
             lambda t: np.where(t >= t0, A * np.sin(w * (t - t0)), 0.0),
             lambda t: np.where(t >= t0, A * w * np.cos(w * (t - t0)), 0.0),
             f"bench sine {A:g} N at {f:g} Hz from {t0:g} s",
+            shortest_period=1.0 / f,
         )
 
     f0, T = SWEEP_START_FREQUENCY, SWEEP_DURATION
@@ -723,5 +752,6 @@ def bench_force(
         return np.where(t >= t0, A * 2.0 * np.pi * freq * np.cos(phi), 0.0)
 
     return TimeInput(
-        value, deriv, f"bench sweep {A:g} N, {f0:g}-{f:g} Hz over {T:g} s from {t0:g} s"
+        value, deriv, f"bench sweep {A:g} N, {f0:g}-{f:g} Hz over {T:g} s from {t0:g} s",
+        shortest_period=1.0 / max(f0, f),
     )

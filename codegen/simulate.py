@@ -9,21 +9,32 @@ inputs not given are zero.  The whole horizon is one CasADi call (``mapaccum``),
 
 from __future__ import annotations
 
-import csv
+import math
+import os
+import warnings
 from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
 import casadi as ca
 import numpy as np
 
-from camber.symbolic.errors import CamberError, one_of
+from camber.symbolic.errors import CamberError, CamberWarning, one_of
 from camber.symbolic.model import Model
 
 from .compiled import CompiledModel
-from .files import atomic_write
-from .integrators import METHODS, trajectory_function
+from .files import write_csv
+from .integrators import METHODS, stability, trajectory_function
 
-__all__ = ["simulate", "SimulationResult"]
+__all__ = ["simulate", "SimulationResult", "memory_estimate", "check_memory", "DIVERGENCE_FACTOR",
+           "RESOLUTION_STEPS"]
+
+#: a state has diverged when |x - x0| exceeds this many times max(max |x0|, 0.1) (SI units)
+DIVERGENCE_FACTOR = 1e3
+#: warn when fewer fixed steps than this cover an input's shortest feature (a bump, a period)
+RESOLUTION_STEPS = 5
+#: fixed-step horizons longer than this are integrated in chunks of this many steps, so the memory
+#: held per step stays bounded and a divergence stops the run early
+CHUNK_STEPS = 1 << 17
 
 
 @dataclass
@@ -65,12 +76,8 @@ class SimulationResult:
     def to_csv(self, path, force: bool = False) -> None:
         """Write ``t`` and every signal as CSV columns (SI units, bare names), atomically."""
         names = self.names
-        with atomic_write(path, "w", force=force) as fh:
-            w = csv.writer(fh)
-            w.writerow(["t"] + names)
-            cols = np.column_stack([self.t] + [self.data[n] for n in names])
-            for row in cols:
-                w.writerow([repr(float(v)) for v in row])
+        cols = np.column_stack([self.t] + [self.data[n] for n in names]).astype(float)
+        write_csv(path, ["t"] + names, cols, force=force)
 
     def plot(self, names=None, title: str | None = None):
         """A matplotlib Figure with one panel per unit, signals vs time.
@@ -80,7 +87,7 @@ class SimulationResult:
         names : list of str, optional
             Signals to draw; default every state and output.
         """
-        import matplotlib.pyplot as plt
+        from matplotlib.figure import Figure   # no pyplot: the user's backend is never touched
 
         names = names or (self.groups.get("states", []) + self.groups.get("outputs", []))
         for n in names:
@@ -88,8 +95,8 @@ class SimulationResult:
         by_unit: dict[str, list[str]] = {}
         for n in names:
             by_unit.setdefault(self.units.get(n, ""), []).append(n)
-        fig, axes = plt.subplots(len(by_unit), 1, sharex=True, figsize=(8, 2.2 * len(by_unit) + 0.6),
-                                 squeeze=False)
+        fig = Figure(figsize=(8, 2.2 * len(by_unit) + 0.6))
+        axes = fig.subplots(len(by_unit), 1, sharex=True, squeeze=False)
         for ax, (unit, group) in zip(axes[:, 0], by_unit.items()):
             for n in group:
                 ax.plot(self.t, self.data[n], label=n)
@@ -153,9 +160,150 @@ def _memo(cm: CompiledModel, key, build):
     return cm.memo[key]
 
 
+def _available_memory() -> float:
+    """Bytes of memory available to a new allocation (MemAvailable on Linux; else physical memory)."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:  # pragma: no cover - not Linux
+        pass
+    try:
+        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_AVPHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):  # pragma: no cover
+        return 8.0 * 2**30
+
+
+def memory_estimate(cm: CompiledModel, n_steps: int, n_samples: int) -> float:
+    """Bytes a simulation of ``n_steps`` steps returning ``n_samples`` samples holds at its peak.
+
+    Per returned sample: states, inputs and outputs twice (CasADi and NumPy copies) and the time;
+    per step (at most :data:`CHUNK_STEPS` at once): the input grids at the start and middle of every
+    step, their CasADi copies, and the states.  Writing CSV and plotting need about as much again.
+    """
+    per_sample = 8.0 * (2 * (cm.n_states + cm.n_inputs + len(cm.output_names)) + 1)
+    per_step = 8.0 * (6 * cm.n_inputs + 2 * cm.n_states + 3)
+    return per_sample * n_samples + per_step * min(n_steps, CHUNK_STEPS)
+
+
+def check_memory(cm: CompiledModel, n_steps: int, n_samples: int, limit: float | None = None,
+                 factor: float = 1.0) -> float:
+    """Refuse (CamberError) a simulation whose estimated memory exceeds ``limit``.
+
+    Parameters
+    ----------
+    cm : CompiledModel
+    n_steps, n_samples : int
+        Integration steps and returned samples.
+    limit : float, optional
+        Bytes allowed; default half the memory available now.
+    factor : float
+        Extra copies the caller makes of the samples (writing CSV, plotting).
+
+    Returns
+    -------
+    float
+        The estimate [bytes].
+    """
+    need = memory_estimate(cm, n_steps, n_samples) * factor
+    limit = 0.5 * _available_memory() if limit is None else float(limit)
+    if need > limit:
+        every = max(2, math.ceil(n_samples * need / limit / max(n_samples, 1)))
+        raise CamberError(f"simulation of '{cm.name}': {n_samples:,} samples of {cm.n_states} states, "
+                          f"{cm.n_inputs} inputs and {len(cm.output_names)} outputs need about {_gib(need)} "
+                          f"of memory, more than the {_gib(limit)} allowed (half of what is free); keep "
+                          f"every N-th sample (--output-every {every} or more) or simulate a shorter duration")
+    return need
+
+
+def _gib(b: float) -> str:
+    return f"{b / 2**30:.3g} GiB" if b >= 2**28 else f"{b / 2**20:.3g} MiB"
+
+
+def _canonical_method(method: str) -> str:
+    if isinstance(method, str) and method not in METHODS:
+        for m in METHODS:
+            if m.replace("_", "-") == method.replace("_", "-").lower():
+                return m
+    return method
+
+
+def _check_resolution(cm: CompiledModel, inputs, h: float, method: str) -> None:
+    """Warn when a fixed step is too coarse to resolve an input's shortest feature."""
+    for name, spec in (inputs or {}).items():
+        period = getattr(spec, "shortest_period", None)
+        if period is None or not np.isfinite(period) or period <= 0:
+            continue
+        if period < RESOLUTION_STEPS * h:
+            what = getattr(spec, "name", name)
+            warnings.warn(CamberWarning(
+                f"input '{name}' ({what}): its shortest feature lasts {period:.3g} s, covered by only "
+                f"{period / h:.2g} steps of {h:.3g} s ({method}); the simulation cannot resolve it (it may "
+                f"step over it entirely): use a step of at most {period / RESOLUTION_STEPS:.2g} s"), stacklevel=3)
+
+
+def _check_step(cm: CompiledModel, x_init: np.ndarray, u0, p, method: str, h: float) -> None:
+    """Refuse an explicit step beyond the linear stability limit at the initial state: the stiffest
+    mode would grow by |R(h lambda)| > 1 every step (a contact nonlinearity may bound it, but the
+    result is an artefact of the step either way)."""
+    from .integrators import STABILITY_POLYNOMIALS
+
+    from .integrators import stability_of
+
+    A = np.array(cm.jac_x(x_init, u0, p), float).reshape(cm.n_states, cm.n_states)
+    if not np.all(np.isfinite(A)):  # pragma: no cover - leave it to the divergence check
+        return
+    rep = stability_of(cm, A)
+    h_ok, mode = rep.limits[method]
+    if not (np.isfinite(h_ok) and h_ok > 0 and h > h_ok * (1 + 1e-9)) or mode is None:
+        return
+    z = h * mode.eigenvalue
+    growth = abs(sum(c * z ** k for k, c in enumerate(STABILITY_POLYNOMIALS[method])))
+    raise CamberError(f"simulation of '{cm.name}' with '{method}' would diverge: the step {h:.4g} s exceeds the "
+                      f"largest stable {method} step at the initial state, {rep.describe(method)}, where that mode "
+                      f"grows by {growth:.3g}x per step; use a step of at most {0.9 * h_ok:.2g} s, or 'semi-implicit' "
+                      "or 'cvodes' (check=False runs it anyway)")
+
+
+def _divergence_error(cm: CompiledModel, X: np.ndarray, times: np.ndarray, x_init: np.ndarray, u0, p,
+                      method: str, h: float) -> CamberError | None:
+    """A CamberError naming the first sample and state that diverged, or None.
+
+    A state has diverged when it is not finite or when ``|x - x0|`` exceeds
+    ``DIVERGENCE_FACTOR * max(max |x0|, 0.1)``.
+    """
+    bound = DIVERGENCE_FACTOR * max(float(np.max(np.abs(x_init))), 0.1)
+    with np.errstate(invalid="ignore"):
+        bad = ~np.isfinite(X) | (np.abs(X - x_init[:, None]) > bound)
+    cols = np.flatnonzero(bad.any(axis=0))
+    if cols.size == 0:
+        return None
+    k = int(cols[0])
+    i = int(np.flatnonzero(bad[:, k])[0])
+    state, value = cm.state_names[i], X[i, k]
+    unit = cm.units.get(state, "")
+    what = "became non-finite" if not np.isfinite(value) else f"reached {value:.3g} {unit}".rstrip()
+    try:
+        rep = stability(cm, x_init, u0, p)
+        hint = f"the largest stable {method} step at the initial state is {rep.describe(method)}"
+        h_ok = rep.step(method)
+        if method in ("rk4", "euler") and np.isfinite(h_ok) and h_ok > 0:
+            hint += (f"; this run used {h:.4g} s: use a step of at most {0.9 * h_ok:.2g} s"
+                     if h > h_ok else f" and this run's {h:.4g} s is within it (the instability is nonlinear)")
+        elif method in ("rk4", "euler"):
+            hint += f" (this run used {h:.4g} s)"
+    except CamberError:
+        hint = f"(this run used a step of {h:.4g} s)"
+    return CamberError(f"simulation of '{cm.name}' with '{method}' diverged at t = {times[k]:.6g} s: state "
+                       f"'{state}' {what} (bound {bound:.3g}, {DIVERGENCE_FACTOR:g}x the initial state's scale); "
+                       f"{hint}; or use 'semi-implicit' or 'cvodes'")
+
+
 def simulate(model: CompiledModel | Model, t, inputs: Mapping[str, Callable | np.ndarray | float] | None = None,
              x0=None, params=None, method: str = "rk4", substeps: int = 1, rtol: float = 1e-10,
-             atol: float = 1e-12) -> SimulationResult:
+             atol: float = 1e-12, check: bool = True, memory_limit: float | None = None,
+             progress: Callable[[float, float], None] | None = None) -> SimulationResult:
     """Simulate a model on a uniform time grid.
 
     Parameters
@@ -172,14 +320,31 @@ def simulate(model: CompiledModel | Model, t, inputs: Mapping[str, Callable | np
     params : dict or array_like, optional
         Parameter overrides ``{name: SI value}`` or a full vector.
     method : {'rk4', 'semi-implicit', 'euler', 'cvodes'}
+        Underscores and hyphens are interchangeable (``'semi_implicit'``).
     substeps : int
-        Fixed-step methods take this many steps per sample interval.
+        Fixed-step methods take this many steps per sample interval (the returned samples are every
+        ``substeps``-th state: decimation).
     rtol, atol : float
         CVODES tolerances.
+    check : bool
+        Stop with a CamberError when the states diverge: a state non-finite, or ``|x - x0|`` beyond
+        ``DIVERGENCE_FACTOR`` (1000) times ``max(max |x0|, 0.1)``.  The message names the time, the
+        state and the largest stable step from the Jacobian's eigenvalues at the initial state.
+        With ``check=False`` only non-finite states are an error.
+    memory_limit : float, optional
+        Bytes the simulation may hold (default half the available memory); see :func:`check_memory`.
+    progress : callable, optional
+        ``progress(t_done, t_end)`` [s] after each chunk of :data:`CHUNK_STEPS` steps (long runs only).
 
     Returns
     -------
     SimulationResult
+
+    Warns
+    -----
+    CamberWarning
+        When an input's shortest feature (``TimeInput.shortest_period``: a bump's passage, a
+        sine's period) is covered by fewer than :data:`RESOLUTION_STEPS` steps.
     """
     if isinstance(model, Model):
         from .cache import compiled_for
@@ -189,33 +354,59 @@ def simulate(model: CompiledModel | Model, t, inputs: Mapping[str, Callable | np
     t = np.asarray(t, float).ravel()
     if t.size < 2 or not np.all(np.diff(t) > 0):
         raise CamberError("t: need at least two increasing time points")
+    if not np.all(np.isfinite(t)):
+        raise CamberError("t: the time points must be finite")
     dt = np.diff(t)
     if np.max(np.abs(dt - dt[0])) > 1e-9 * max(1.0, abs(t[-1])):
         raise CamberError("t: the time grid must be uniform")
+    method = _canonical_method(method)
     if method not in METHODS:
         raise one_of("integration method", method, METHODS)
     if int(substeps) < 1:
         raise CamberError(f"substeps: must be a positive integer, got {substeps}")
-    n = (t.size - 1) * (1 if method == "cvodes" else int(substeps))
+    stride = 1 if method == "cvodes" else int(substeps)
+    n = (t.size - 1) * stride
+    check_memory(cm, n, t.size, memory_limit)
     h = (t[-1] - t[0]) / n
-    tk = t[0] + h * np.arange(n + 1)
     p = cm.parameter_vector(params)
-    grid = _input_samples(cm, inputs, np.concatenate([tk, tk[:-1] + h / 2]), t)
-    U, Umid = grid[:, : n + 1], grid[:, n + 1:]
-    x_init = _initial_state(cm, x0, U[:, 0], p)
+    _check_resolution(cm, inputs, h, method)
     options = {"rtol": rtol, "atol": atol} if method == "cvodes" else {}
-    key = (method, n, tuple(sorted(options.items())))
-    traj = _memo(cm, key, lambda: trajectory_function(cm, method, n, **options))
-    # Stay in CasADi matrices between the two calls: NumPy <-> DM conversion of long arrays is slow.
-    Xdm = ca.horzcat(ca.DM(x_init), traj(x_init, U[:, :-1], Umid, U[:, 1:], p, h))
-    stride = n // (t.size - 1)
-    if stride > 1:
-        Xdm = Xdm[:, ::stride]
-    U = U[:, ::stride]
-    X = np.array(Xdm)
-    if not np.all(np.isfinite(X)):
-        raise CamberError(f"simulation of '{cm.name}' with '{method}' diverged (non-finite states); "
-                          "reduce the time step or use 'semi-implicit' or 'cvodes'")
+    chunk = n if n <= CHUNK_STEPS else stride * max(1, CHUNK_STEPS // stride)
+    key = (method, chunk, tuple(sorted(options.items())))
+    traj = _memo(cm, key, lambda: trajectory_function(cm, method, chunk, **options))
+    u_start = _input_samples(cm, inputs, t[:1], t)[:, 0]
+    x_init = _initial_state(cm, x0, u_start, p)
+    if check and method in ("rk4", "euler"):
+        _check_step(cm, x_init, u_start, p, method, h)
+    x = ca.DM(x_init)
+    pieces_X, pieces_Xn, pieces_U = [ca.DM(x_init)], [x_init[:, None]], [u_start[:, None]]
+    done = 0
+    while done < n:
+        # steps done .. done + chunk (the last chunk runs past the end and is cut: one compiled length)
+        tk = t[0] + h * np.arange(done, done + chunk + 1)
+        grid = _input_samples(cm, inputs, np.concatenate([tk, tk[:-1] + h / 2]), t)
+        U, Umid = grid[:, : chunk + 1], grid[:, chunk + 1:]
+        # Stay in CasADi matrices for the outputs: NumPy -> DM conversion of long arrays is slow.
+        Xc = traj(x, U[:, :-1], Umid, U[:, 1:], p, h)
+        keep = min(chunk, n - done)
+        Xs = Xc if (stride == 1 and keep == chunk) else Xc[:, stride - 1:keep:stride]
+        Xn = np.array(Xs)
+        err = _divergence_error(cm, Xn, tk[stride:keep + 1:stride], x_init, u_start, p, method, h) if check else None
+        if err is None and not np.all(np.isfinite(Xn)):
+            err = CamberError(f"simulation of '{cm.name}' with '{method}' diverged (non-finite states); "
+                              "reduce the time step or use 'semi-implicit' or 'cvodes'")
+        if err is not None:
+            raise err
+        pieces_X.append(Xs)
+        pieces_Xn.append(Xn)
+        pieces_U.append(U[:, stride:keep + 1:stride].copy())      # a copy: a view would keep the whole grid
+        x = Xc[:, keep - 1]
+        done += keep
+        if progress is not None and n > chunk:
+            progress(t[0] + h * done, t[-1])
+    Xdm = ca.horzcat(*pieces_X)
+    U = np.hstack(pieces_U)
+    X = np.hstack(pieces_Xn)
     Y = None
     if cm.output_names:
         omap = _memo(cm, ("outputs", t.size), lambda: cm.outputs.map(t.size))

@@ -86,9 +86,7 @@ def _test_sources():
 
 
 #: known offenders, to be removed (each reported to the lead); a new one fails the test
-KNOWN_TIMINGS = {
-    "tests/camber/test_cli_robustness.py": "asserts that refusing a 1e6 s simulation takes < 30 s wall time",
-}
+KNOWN_TIMINGS: dict[str, str] = {}
 
 
 def test_no_test_asserts_on_wall_clock_time():

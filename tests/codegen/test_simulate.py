@@ -304,7 +304,7 @@ def test_explicit_euler_stability_limit(light):
     size = {}
     for factor in (0.9, 1.1):
         t = np.arange(n + 1) * factor * h_c
-        r = simulate(cm, t, x0=x0, params=params, method="euler")
+        r = simulate(cm, t, x0=x0, params=params, method="euler", check=False)   # 1.1 h_c is refused otherwise
         assert np.min(r["tyre_load"]) > 0
         dev = np.abs(deviation(r, x_eq[:2], cm.state_names[:2]))
         size[factor] = np.max(dev[-50:]) / 1e-5
@@ -324,11 +324,13 @@ def test_semi_implicit_is_bounded_for_large_steps(light):
     assert np.max(dev[:, :2]) <= 0.0101
     assert np.max(dev[-5:, :2]) < 1e-3 * 0.01
     # forward Euler at the same step grows without bound ...
-    r = simulate(cm, t[:60], x0=x0, params=params, method="euler")
+    r = simulate(cm, t[:60], x0=x0, params=params, method="euler", check=False)
     assert np.max(np.abs(r["z_u"] - x_eq[1])) > 1e6
-    # ... until it overflows, which simulate() reports
+    # ... until it overflows, which simulate() reports; with the check on it refuses the step up front
     t = np.arange(2000) * h
     with pytest.raises(CamberError, match="'euler' diverged.*semi-implicit"):
+        simulate(cm, t, x0=x0, params=params, method="euler", check=False)
+    with pytest.raises(CamberError, match="'euler' would diverge.*semi-implicit"):
         simulate(cm, t, x0=x0, params=params, method="euler")
 
 
