@@ -10,7 +10,11 @@ camber: ``fit_tyre(data, 'mf61', 'fy0', start=start)`` (Levenberg-Marquardt on e
 tolerance 1e-10).  First call: timed in a fresh Python process (a subprocess of this script, data
 built before the clock starts), twice: with an empty disk cache (SymPy model, CasADi residual and
 AD, staged NumPy code all built) and again with the cache that run filled (a repeated command).
-Warm: the best of repeated calls in this process.  ``solver='ipopt'`` (IPOPT on the same NumPy
+A third fresh process uses a cache filled by a fit with another start file (every value other than 0
+and 1 scaled by 1.03, i.e. another tyre with the same .tir keys): the generated code depends only on
+the keys and the zero/one/sign pattern of the values, so it is reused.
+Warm: the best of repeated calls in this process (also with the chunks on os.cpu_count() threads,
+``residuals.THREADS = True``, for information).  ``solver='ipopt'`` (IPOPT on the same NumPy
 residual/Jacobian through callbacks, Gauss-Newton Hessian) is timed warm at 5*10^4 points.
 
 Baselines: ``scipy.optimize.least_squares(method='lm')`` (MINPACK) with ``x_scale='jac'`` and
@@ -51,6 +55,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from mf61_reference import ARRAY, Coefficients, mf61  # noqa: E402
 
 import camber.ocp.fitting.fit as fit_module  # noqa: E402
+import camber.ocp.fitting.residuals as residuals_module  # noqa: E402
 from camber.io.tir import read_tir  # noqa: E402
 from camber.ocp.fitting import TyreData, fit_tyre  # noqa: E402
 from camber.ocp.fitting.residuals import ModelResidual  # noqa: E402
@@ -169,21 +174,26 @@ def scipy_exact(data, start, result, truth_values):
     return seconds, sol, float(np.sqrt(np.mean(sol.fun ** 2))), calls
 
 
-def first_call_subprocess(points: int, cache: str, solver: str = "lm") -> dict:
-    """Time the first fit_tyre call of a fresh Python process (imports and data outside the clock)."""
+def first_call_subprocess(points: int, cache: str, solver: str = "lm", other: bool = False) -> dict:
+    """Time the first fit_tyre call of a fresh Python process (imports and data outside the clock);
+    ``other``: with another start file (every value other than 0 and 1 x 1.03, as a different tyre
+    of the same .tir layout), to fill the cache that a later call then uses."""
     import subprocess
 
     env = dict(os.environ, CAMBER_CACHE_DIR=cache)
-    out = subprocess.run([sys.executable, __file__, "--first-call", str(points), "--solver", solver],
+    out = subprocess.run([sys.executable, __file__, "--first-call", str(points), "--solver", solver]
+                         + (["--other"] if other else []),
                          capture_output=True, text=True, env=env, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def _first_call_child(points: int, solver: str) -> None:
+def _first_call_child(points: int, solver: str, other: bool = False) -> None:
     truth = Coefficients(read_tir(_resolve("mf61_example.tir")).values_si())
     start = dict(truth)
     for k in PERTURBED:
         start[k] = 1.2 * truth[k]
+    if other:
+        start = {k: v if v in (0.0, 1.0) else 1.03 * v for k, v in start.items()}
     data, _ = make_data(truth, points, seed=0 if points > 10_000 else 1)
     t0 = time.perf_counter()
     res = fit_tyre(data, "mf61", "fy0", start=start, solver=solver, verbose=False)
@@ -220,6 +230,7 @@ def phase_profile(data, start):
                                                      "solve_least_squares", "confidence_intervals_gram",
                                                      "group_errors")}
     orig_eval = ModelResidual.evaluate
+    orig_normal = ModelResidual.normal
     lm = originals["solve_least_squares"]
 
     def lm_wrapped(*a, **k):
@@ -237,11 +248,14 @@ def phase_profile(data, start):
         for n, f in originals.items():
             setattr(fit_module, n, timed(n, lm_wrapped if n == "solve_least_squares" else f))
         ModelResidual.evaluate = eval_wrapped
+        ModelResidual.normal = lambda self, *a, **k: timed(
+            "normal in LM" if state["in_lm"] else "normal outside LM", orig_normal)(self, *a, **k)
         seconds, res = camber_fit(data, start)
     finally:
         for n, f in originals.items():
             setattr(fit_module, n, f)
         ModelResidual.evaluate = orig_eval
+        ModelResidual.normal = orig_normal
     return seconds, times, res
 
 
@@ -254,9 +268,10 @@ def main(argv=None) -> None:
     ap.add_argument("--no-ipopt", action="store_true", help="skip solver='ipopt'")
     ap.add_argument("--first-call", type=int, help=argparse.SUPPRESS)     # child process: time one first call
     ap.add_argument("--solver", default="lm", help=argparse.SUPPRESS)
+    ap.add_argument("--other", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.first_call:
-        _first_call_child(args.first_call, args.solver)
+        _first_call_child(args.first_call, args.solver, args.other)
         return
 
     truth = Coefficients(read_tir(_resolve(args.file)).values_si())
@@ -282,10 +297,25 @@ def main(argv=None) -> None:
             shutil.rmtree(small_cache, ignore_errors=True)
     finally:
         shutil.rmtree(fresh_cache, ignore_errors=True)
+    # a cache filled by a fit of another tyre (same .tir keys, other values): the generated code is reused
+    first_other = {}
+    for label, n in (("large", args.points), ("small", args.points_small)):
+        other_cache = tempfile.mkdtemp(prefix="camber_bench_fit_other_")
+        try:
+            first_call_subprocess(n, other_cache, other=True)
+            first_other[label] = first_call_subprocess(n, other_cache)
+        finally:
+            shutil.rmtree(other_cache, ignore_errors=True)
 
     # camber warm, in this process
     _, r_large = camber_fit(large, start)
     cam_warm = min(camber_fit(large, start)[0] for _ in range(3))
+    residuals_module.THREADS = True      # informational: the chunks on os.cpu_count() threads
+    try:
+        camber_fit(large, start)
+        cam_threads = min(camber_fit(large, start)[0] for _ in range(3))
+    finally:
+        residuals_module.THREADS = False
     _, r_small = camber_fit(small, start)
     cam_small_warm = min(camber_fit(small, start)[0] for _ in range(5))
     s_large, s_small = r_large.stage("fy0"), r_small.stage("fy0")
@@ -328,16 +358,21 @@ def main(argv=None) -> None:
           f"kappa = 0, 1 % noise; start = truth with {len(PERTURBED)} coefficients x 1.2")
     print(f"  {k} coefficients fitted (camber's stage.fitted; held as undetermined: {', '.join(s_large.held) or '-'})")
     print(f"  baseline Fy0 vs mf61_reference at the truth: max |difference| {model_diff:.1e} N")
-    hdr = f"  {'':<58}{'points':>8}{'time [s]':>10}{'RMSE [N]':>14}{'iter':>6}{'evals (f+J)':>13}"
+    hdr = f"  {'':<70}{'points':>8}{'time [s]':>10}{'RMSE [N]':>14}{'iter':>6}{'evals (f+J)':>13}"
     print(hdr)
     fl, fcl, fs, fcs = first["large"], first_cached["large"], first["small"], first_cached["small"]
+    fol, fos = first_other["large"], first_other["small"]
     rows = [
         ("camber lm, first call, fresh process, empty cache", nL, fl["seconds"], fl["rmse"], fl["iterations"],
          f"{fl['evaluations']}+{fl['jacobian_evaluations']}"),
         ("camber lm, first call, fresh process, cached code", nL, fcl["seconds"], fcl["rmse"], fcl["iterations"],
          f"{fcl['evaluations']}+{fcl['jacobian_evaluations']}"),
+        ("camber lm, first call, fresh process, code cached by another tyre", nL, fol["seconds"], fol["rmse"],
+         fol["iterations"], f"{fol['evaluations']}+{fol['jacobian_evaluations']}"),
         ("camber lm, warm", nL, cam_warm, s_large.rmse, s_large.iterations,
          f"{s_large.evaluations}+{s_large.jacobian_evaluations}"),
+        (f"camber lm, warm, chunks on {os.cpu_count()} threads (THREADS = True)", nL, cam_threads, s_large.rmse,
+         s_large.iterations, f"{s_large.evaluations}+{s_large.jacobian_evaluations}"),
     ]
     if r_ipopt is not None:
         si = r_ipopt.stage("fy0")
@@ -353,6 +388,8 @@ def main(argv=None) -> None:
          f"{fs['evaluations']}+{fs['jacobian_evaluations']}"),
         ("camber lm, first call, fresh process, cached code", nS, fcs["seconds"], fcs["rmse"], fcs["iterations"],
          f"{fcs['evaluations']}+{fcs['jacobian_evaluations']}"),
+        ("camber lm, first call, fresh process, code cached by another tyre", nS, fos["seconds"], fos["rmse"],
+         fos["iterations"], f"{fos['evaluations']}+{fos['jacobian_evaluations']}"),
         ("camber lm, warm", nS, cam_small_warm, s_small.rmse, s_small.iterations,
          f"{s_small.evaluations}+{s_small.jacobian_evaluations}"),
         ("SciPy lm, FD Jacobian, NumPy Fy0 (baseline)", nS, base_small_s, bs_rmse, bs_sol.nfev, f"{bs_calls}+0"),
@@ -363,7 +400,7 @@ def main(argv=None) -> None:
         t_s, t_sol, t_rmse, t_calls = trf["small"]
         rows.append(("SciPy trf, FD Jacobian (info)", nS, t_s, t_rmse, t_sol.nfev, f"{t_calls}+0"))
     for label, n, t, rm, it, ev in rows:
-        print(f"  {label:<58}{n:>8}{t:>10.3f}{rm:>14.6f}{it:>6}{ev:>13}")
+        print(f"  {label:<70}{n:>8}{t:>10.3f}{rm:>14.6f}{it:>6}{ev:>13}")
     print(f"  ('evals (f+J)': residual evaluations + Jacobian evaluations; SciPy FD: residual evaluations incl. the "
           f"{k} per finite-difference Jacobian; 'iter' for SciPy = nfev as least_squares reports it)")
     ratio = base_s / fl["seconds"]
@@ -371,6 +408,8 @@ def main(argv=None) -> None:
     ratios = {
         "first call, fresh process, empty cache": (ratio, ratio_small),
         "first call, fresh process, cached code": (base_s / fcl["seconds"], base_small_s / fcs["seconds"]),
+        "first call, fresh process, code cached by another tyre": (base_s / fol["seconds"],
+                                                                   base_small_s / fos["seconds"]),
         "warm": (base_s / cam_warm, base_small_s / cam_small_warm),
     }
     for label, (a, b) in ratios.items():
@@ -386,15 +425,17 @@ def main(argv=None) -> None:
     print(f"  phases of one more warm camber call at {nL} points ({prof_s:.3f} s with the timers):")
     labels = [("magic_formula", "symbolic MF 6.1 model (SymPy)"),
               ("ModelResidual", "ModelResidual construction (cache lookup or SymPy->CasADi->NumPy)"),
-              ("evaluate outside LM", "residual+Jacobian evaluations outside LM"),
+              ("evaluate outside LM", "residual evaluations outside LM"),
+              ("normal outside LM", "J^T J, J^T r outside LM (start; identifiability)"),
               ("determined_from_gram", "determined coefficients (pivoted Cholesky of J^T J)"),
               ("solve_least_squares", "levenberg_marquardt (total)"),
-              ("evaluate in LM", "  of which residual / Jacobian evaluations"),
+              ("evaluate in LM", "  of which residual evaluations"),
+              ("normal in LM", "  of which J^T J, J^T r (Jacobian chunks, never the whole J)"),
               ("confidence_intervals_gram", "confidence intervals (from J^T J)"), ("group_errors", "group_errors")]
     accounted = 0.0
     for key, text in labels:
         t = phases.get(key, 0.0)
-        if key not in ("evaluate in LM",):
+        if key not in ("evaluate in LM", "normal in LM"):
             accounted += t
         print(f"    {text:<66}{t:>8.3f} s  x{phases.get(key + '#', 0)}")
     print(f"    {'rest of fit_tyre (data selection, bookkeeping)':<66}{prof_s - accounted:>8.3f} s")
@@ -403,7 +444,12 @@ def main(argv=None) -> None:
            "ratio": round(ratio, 3), "camber_rmse": round(s_large.rmse, 6), "baseline_rmse": round(b_rmse, 6),
            "camber_cached_first_s": round(fcl["seconds"], 4),
            "ratio_cached_first": round(base_s / fcl["seconds"], 3),
+           "camber_other_tyre_first_s": round(fol["seconds"], 4),
+           "ratio_other_tyre_first": round(base_s / fol["seconds"], 3),
+           "camber_small_other_tyre_first_s": round(fos["seconds"], 4),
+           "ratio_small_other_tyre_first": round(base_small_s / fos["seconds"], 3),
            "camber_warm_s": round(cam_warm, 4), "ratio_warm": round(base_s / cam_warm, 3),
+           "camber_warm_threads_s": round(cam_threads, 4), "ratio_warm_threads": round(base_s / cam_threads, 3),
            "scipy_exact_jacobian_s": round(ex_s, 4), "ratio_scipy_exact_vs_warm": round(ex_s / cam_warm, 3),
            "camber_ipopt_s": None if ipopt_s is None else round(ipopt_s, 4),
            "ipopt_over_lm": None if ipopt_s is None else round(ipopt_s / cam_warm, 3),

@@ -19,9 +19,10 @@ import numpy as np
 
 from camber.symbolic.errors import CamberError
 
-__all__ = ["numpy_function"]
+__all__ = ["numpy_function", "UNARY", "BINARY", "NAMES"]
 
-_UNARY = {
+#: NumPy templates of CasADi's unary operations, by operation name
+UNARY = {
     "OP_ASSIGN": "{0}", "OP_NEG": "-{0}", "OP_EXP": "np.exp({0})", "OP_LOG": "np.log({0})",
     "OP_SQRT": "np.sqrt({0})", "OP_SQ": "{0}*{0}", "OP_TWICE": "2.0*{0}", "OP_SIN": "np.sin({0})",
     "OP_COS": "np.cos({0})", "OP_TAN": "np.tan({0})", "OP_ASIN": "np.arcsin({0})", "OP_ACOS": "np.arccos({0})",
@@ -31,7 +32,8 @@ _UNARY = {
     "OP_ASINH": "np.arcsinh({0})", "OP_ACOSH": "np.arccosh({0})", "OP_ATANH": "np.arctanh({0})",
     "OP_LOG1P": "np.log1p({0})", "OP_EXPM1": "np.expm1({0})",
 }
-_BINARY = {
+#: NumPy templates of CasADi's binary operations, by operation name
+BINARY = {
     "OP_ADD": "{0} + {1}", "OP_SUB": "{0} - {1}", "OP_MUL": "{0}*{1}", "OP_DIV": "{0}/{1}",
     "OP_POW": "np.power({0}, {1})", "OP_CONSTPOW": "np.power({0}, {1})", "OP_LT": "({0} < {1})",
     "OP_LE": "({0} <= {1})", "OP_EQ": "({0} == {1})", "OP_NE": "({0} != {1})",
@@ -40,7 +42,9 @@ _BINARY = {
     "OP_COPYSIGN": "np.copysign({0}, {1})", "OP_HYPOT": "np.hypot({0}, {1})",
     "OP_IF_ELSE_ZERO": "np.where({0}, {1}, 0.0)",
 }
-_NAMES = {getattr(ca, n): n for n in dir(ca) if n.startswith("OP_")}
+#: CasADi operation code -> name (``OP_ADD`` ...)
+NAMES = {getattr(ca, n): n for n in dir(ca) if n.startswith("OP_")}
+_UNARY, _BINARY, _NAMES = UNARY, BINARY, NAMES   # the former private names
 
 
 def numpy_function(f: ca.Function):

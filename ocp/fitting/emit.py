@@ -23,23 +23,27 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from camber.codegen.numpy_emit import _BINARY, _NAMES, _UNARY
+from camber.codegen.numpy_emit import BINARY as _BINARY, NAMES as _NAMES, UNARY as _UNARY
 from camber.symbolic.errors import CamberError
 
 __all__ = ["StagedResidual", "staged_source", "load_staged"]
 
 
 def staged_source(f: ca.Function) -> str:
-    """Source of the staged NumPy functions of ``f: (u, theta) -> (y (1x1), J (1 x n))``.
+    """Source of the staged NumPy functions of ``f: (u, theta[, fixed]) -> (y (1x1), J (1 x n))``.
 
-    Defines ``prepare(U)``, ``scalars(theta)``, ``value(D, U, S) -> (y, store)`` and
-    ``jacobian(D, U, S, store)`` plus the constants ``N_DATA``, ``N_STORE``, ``N_THETA`` and the
+    A third input holds the fixed coefficients: values, not constants, so the code does not
+    depend on them (terms of data and fixed values are computed once per data set, terms of
+    fixed values and coefficients once per call).  Defines ``prepare(U, P)``,
+    ``scalars(theta, P)``, ``value(D, U, S) -> (y, store)`` and ``jacobian(D, U, S, store)``
+    plus the constants ``N_DATA``, ``N_STORE``, ``N_THETA``, ``N_FIXED`` and the
     Jacobian layout ``J_DATA`` (entries computed in ``prepare``), ``J_CONST``, ``J_THETA``,
     ``J_MIXED``.
     """
     if not f.is_a("SXFunction"):
         f = f.expand()
     n_theta = f.nnz_in(1)
+    n_fixed = f.nnz_in(2) if f.n_in() > 2 else 0
     # --- single assignment ---------------------------------------------------------------------
     slot = {}                    # work slot -> current variable id
     expr = []                    # variable id -> (op, args(ids) or const/input index)
@@ -59,14 +63,18 @@ def staged_source(f: ca.Function) -> str:
         if "mixed" in ks or ("data" in ks and "theta" in ks):
             return "mixed"
         if "data" in ks:
-            return "data"
-        return "theta"           # coefficients only, or constants folded once per call
+            return "data"        # data and fixed values: computed once per data set
+        if "theta" in ks:
+            return "theta"
+        if "fixed" in ks:
+            return "fixed"       # fixed values only: once per data set and once per call
+        return "theta"           # constants folded once per call
 
     for k in range(f.n_instructions()):
         op = _NAMES.get(f.instruction_id(k), str(f.instruction_id(k)))
         ins, outs = f.instruction_input(k), f.instruction_output(k)
         if op == "OP_INPUT":
-            slot[outs[0]] = new("input", (int(ins[0]), int(ins[1])), "data" if ins[0] == 0 else "theta")
+            slot[outs[0]] = new("input", (int(ins[0]), int(ins[1])), ("data", "theta", "fixed")[int(ins[0])])
         elif op == "OP_OUTPUT":
             outputs[int(outs[0])][int(outs[1])] = slot[ins[0]]
         elif op == "OP_CONST":
@@ -108,7 +116,7 @@ def staged_source(f: ca.Function) -> str:
                          and ((expr[v][0] != "input" and used_by.get(v, set()) & mixed)
                               or v in j_ids.values() or v == y_id))
     data_index = {v: i for i, v in enumerate(data_needed)}
-    theta_needed = sorted(v for v in range(len(expr)) if kind[v] == "theta"
+    theta_needed = sorted(v for v in range(len(expr)) if kind[v] in ("theta", "fixed")
                           and (used_by.get(v, set()) & mixed or v in j_ids.values() or v == y_id))
     store = sorted(v for v in value_nodes if used_by.get(v, set()) & set(jac_nodes) or v in j_ids.values())
     store_index = {v: i for i, v in enumerate(store)}
@@ -121,7 +129,9 @@ def staged_source(f: ca.Function) -> str:
             return repr(float(args))
         if op == "input" and args[0] == 0:
             return f"U[{args[1]}]"
-        if k == "theta":
+        if k == "fixed" and where == "prepare":
+            return f"f{v}"
+        if k in ("theta", "fixed"):
             return f"S[{theta_needed.index(v)}]" if where != "theta" else f"t{v}"
         if k == "data":
             if where == "prepare":
@@ -134,22 +144,25 @@ def staged_source(f: ca.Function) -> str:
     def line(v, where, name):
         op, args = expr[v]
         if op == "input":
-            return f"    {name} = theta[{args[1]}]"
+            return f"    {name} = {'theta' if args[0] == 1 else 'P'}[{args[1]}]"
         template = _UNARY.get(op) or _BINARY[op]
         return f"    {name} = " + template.format(*(ref(a, where) for a in args))
 
-    src = ["import numpy as np", "", f"N_THETA = {n_theta}"]
+    src = ["import numpy as np", "", f"N_THETA = {n_theta}", f"N_FIXED = {n_fixed}"]
     # prepare: data-only nodes (all data nodes that are ancestors of needed ones)
     data_all = sorted(v for v in ancestors(data_needed) if kind[v] == "data" and expr[v][0] != "input")
-    src += ["", "def prepare(U):", "    D = [None] * N_DATA"]
+    fixed_prep = sorted(v for v in ancestors(data_all) if kind[v] == "fixed")
+    src += ["", "def prepare(U, P=None):", "    D = [None] * N_DATA"]
+    for v in fixed_prep:
+        src.append(line(v, "prepare", f"f{v}"))
     for v in data_all:
         src.append(line(v, "prepare", f"d{v}"))
         if v in data_index:
             src.append(f"    D[{data_index[v]}] = np.array(np.broadcast_to(d{v}, (U.shape[1],)))")
     src.append("    return D")
     # scalars: theta-only nodes
-    theta_all = sorted(v for v in ancestors(theta_needed) if kind[v] == "theta")
-    src += ["", "def scalars(theta):"]
+    theta_all = sorted(v for v in ancestors(theta_needed) if kind[v] in ("theta", "fixed"))
+    src += ["", "def scalars(theta, P=None):"]
     for v in theta_all:
         src.append(line(v, "theta", f"t{v}"))
     src.append("    return [" + ", ".join(f"t{v}" for v in theta_needed) + "]")
@@ -172,9 +185,25 @@ def staged_source(f: ca.Function) -> str:
             "J_CONST = " + repr([(cols[nz], float(expr[v][1])) for nz, v in sorted(j_ids.items())
                                  if kind[v] == "const"]),
             "J_THETA = " + repr([(cols[nz], theta_needed.index(v)) for nz, v in sorted(j_ids.items())
-                                 if kind[v] == "theta"]),
+                                 if kind[v] in ("theta", "fixed")]),
             "J_MIXED = " + repr([cols[nz] for nz, _ in j_mixed])]
     return "\n".join(src) + "\n"
+
+
+_POOL: list = []
+
+
+def _pool():
+    """The shared thread pool (``os.cpu_count()`` workers), or None on one core."""
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+
+    workers = os.cpu_count() or 1
+    if workers < 2:
+        return None
+    if not _POOL:
+        _POOL.append(ThreadPoolExecutor(max_workers=workers, thread_name_prefix="camber-fit"))
+    return _POOL[0]
 
 
 _LOADED: dict = {}     # sha256 of source -> namespace (compiling 300 lines costs ~10-20 ms)
@@ -182,19 +211,55 @@ _LOADED: dict = {}     # sha256 of source -> namespace (compiling 300 lines cost
 
 def load_staged(source: str) -> dict:
     """Execute staged source; returns its namespace (with the source as ``SOURCE``).
-    Namespaces are reused within the process (they hold only functions and constants)."""
+    Namespaces are reused within the process (they hold only functions and constants), and the
+    compiled code is kept in the disk cache (:func:`_compiled`)."""
     import hashlib
 
     key = hashlib.sha256(source.encode()).hexdigest()
     if key not in _LOADED:
         namespace: dict = {}
         with np.errstate(all="ignore"):
-            exec(compile(source, "<staged residual>", "exec"), namespace)
+            exec(_compiled(source, key), namespace)
         namespace["SOURCE"] = source
         if len(_LOADED) > 256:
             _LOADED.clear()
         _LOADED[key] = namespace
     return _LOADED[key]
+
+
+def _compiled(source: str, key: str):
+    """Python's code object of ``source`` (whose SHA-256 is ``key``): compiling 300-600 lines costs
+    10-30 ms, so it is stored as marshal data in ``$CAMBER_CACHE_DIR/residual/code-*.bin`` for this
+    Python version, led by the SHA-256 of the source and of the marshal data; an entry whose
+    digests do not match is recompiled and rewritten.  The cache is best effort (read-only or
+    missing directories just compile)."""
+    import hashlib
+    import marshal
+    import os
+    import sys
+    import tempfile
+
+    try:
+        from camber.codegen.cache import cache_dir
+
+        path = cache_dir() / "residual" / f"code-{key[:32]}-{sys.implementation.cache_tag}.bin"
+        blob = path.read_bytes() if path.exists() else b""
+        if len(blob) > 64 and blob[:32] == bytes.fromhex(key) and blob[32:64] == hashlib.sha256(blob[64:]).digest():
+            return marshal.loads(blob[64:])
+    except (OSError, ValueError, EOFError, TypeError, ImportError):
+        path = None
+    code = compile(source, "<staged residual>", "exec")
+    if path is not None:
+        try:
+            data = marshal.dumps(code)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(bytes.fromhex(key) + hashlib.sha256(data).digest() + data)
+            os.replace(tmp, path)
+        except (OSError, ValueError):
+            pass
+    return code
 
 
 def _fold_where(source: str, cond: str, value: bool) -> str:
@@ -216,16 +281,27 @@ class StagedResidual:
         Inputs (7, N).
     chunk : int
         Points per vectorised evaluation.
+    fixed : numpy.ndarray, optional
+        Values of the Function's third input (the fixed coefficients, SI), if it has one.
+    threads : bool
+        Evaluate the chunks on a pool of ``os.cpu_count()`` threads (NumPy releases the GIL in
+        its ufuncs); the results do not depend on it.
     """
 
-    def __init__(self, namespace: dict, U: np.ndarray, chunk: int = 4096):
+    def __init__(self, namespace: dict, U: np.ndarray, chunk: int = 4096, threads: bool = True,
+                 fixed: np.ndarray | None = None):
         self.ns = namespace
+        self.threads = threads
+        self.P = np.zeros(0) if fixed is None else np.asarray(fixed, float).ravel()
+        if self.P.size != namespace.get("N_FIXED", 0):
+            raise CamberError(f"staged residual: {namespace.get('N_FIXED', 0)} fixed values expected, "
+                              f"got {self.P.size}")
         self.U = np.ascontiguousarray(U, float)
         self.N = self.U.shape[1]
         self.chunk = chunk
         self.n_theta = namespace["N_THETA"]
         with np.errstate(all="ignore"):
-            self.D = namespace["prepare"](self.U) if namespace["N_DATA"] else []
+            self.D = namespace["prepare"](self.U, self.P) if namespace["N_DATA"] else []
         self.D = [np.ascontiguousarray(np.broadcast_to(d, (self.N,))) for d in self.D]
         self.store: list = []
         # specialise on the data: a selection by a condition that holds (or fails) at every point
@@ -246,18 +322,32 @@ class StagedResidual:
             + list(ns["J_MIXED"])
         self._complete = sorted(covered) == list(range(self.n_theta))
 
+    def _spans(self) -> list[tuple[int, int]]:
+        return [(s, min(s + self.chunk, self.N)) for s in range(0, self.N, self.chunk)]
+
+    def _map(self, fn, items: list) -> list:
+        """``[fn(i) for i in items]``, on the thread pool when there is more than one item (NumPy
+        releases the GIL inside its ufuncs, so chunks run concurrently)."""
+        pool = _pool() if self.threads and len(items) > 1 else None
+        if pool is None:
+            return [fn(i) for i in items]
+        return list(pool.map(fn, items))
+
     def value(self, theta: np.ndarray) -> np.ndarray:
         """y (N,) at ``theta``; keeps the intermediates for :meth:`jacobian` at the same theta."""
         theta = np.array(theta, float)
         ns = self.ns
         with np.errstate(all="ignore"):
-            S = ns["scalars"](theta)
+            S = ns["scalars"](theta, self.P)
             y = np.empty(self.N)
-            self.store = []
-            for s in range(0, self.N, self.chunk):
-                e = min(s + self.chunk, self.N)
-                y[s:e], kept = ns["value"]([d[s:e] for d in self.D], self.U[:, s:e], S)
-                self.store.append(kept)
+
+            def run(span):
+                s, e = span
+                with np.errstate(all="ignore"):
+                    y[s:e], kept = ns["value"]([d[s:e] for d in self.D], self.U[:, s:e], S)
+                return kept
+
+            self.store = self._map(run, self._spans())
         self._theta, self._y = theta, y
         return y
 
@@ -266,28 +356,79 @@ class StagedResidual:
         """y of the last :meth:`value` call."""
         return self._y
 
-    def jacobian(self, theta: np.ndarray) -> np.ndarray:
-        """dy/dtheta (N, n_theta) at ``theta`` (the value part is run first unless it was just
-        run at this theta)."""
+    def _ensure_value(self, theta: np.ndarray) -> np.ndarray:
         theta = np.array(theta, float)
         if self._theta is None or not np.array_equal(theta, self._theta):
             self.value(theta)
+        return theta
+
+    def _fill(self, Jt: np.ndarray, S: list, c: int, s: int, e: int) -> None:
+        """Rows of Jt (n_theta, e - s) = dy/dtheta of chunk c (points s:e)."""
         ns = self.ns
+        for col, i in ns["J_DATA"]:
+            Jt[col] = self.D[i][s:e]
+        for col, v in ns["J_CONST"]:
+            Jt[col] = v
+        for col, i in ns["J_THETA"]:
+            Jt[col] = S[i]
+        cols = ns["J_MIXED"]
+        if cols:
+            with np.errstate(all="ignore"):
+                out = ns["jacobian"]([d[s:e] for d in self.D], self.U[:, s:e], S, self.store[c])
+            for col, v in zip(cols, out):
+                Jt[col] = v
+
+    def jacobian(self, theta: np.ndarray) -> np.ndarray:
+        """dy/dtheta (N, n_theta) at ``theta`` (the value part is run first unless it was just
+        run at this theta)."""
+        theta = self._ensure_value(theta)
         # row per coefficient: contiguous writes; every entry is written when the layout covers all
         Jt = (np.empty if self._complete else np.zeros)((self.n_theta, self.N))
         with np.errstate(all="ignore"):
-            S = ns["scalars"](theta)
-            for col, i in ns["J_DATA"]:
-                Jt[col] = self.D[i]
-            for col, c in ns["J_CONST"]:
-                Jt[col] = c
-            for col, i in ns["J_THETA"]:
-                Jt[col] = S[i]
-            cols = ns["J_MIXED"]
-            if cols:
-                for c, s in enumerate(range(0, self.N, self.chunk)):
-                    e = min(s + self.chunk, self.N)
-                    out = ns["jacobian"]([d[s:e] for d in self.D], self.U[:, s:e], S, self.store[c])
-                    for col, v in zip(cols, out):
-                        Jt[col, s:e] = v
+            S = self.ns["scalars"](theta, self.P)
+        spans = self._spans()
+        self._map(lambda c: self._fill(Jt[:, spans[c][0]:spans[c][1]], S, c, *spans[c]), list(range(len(spans))))
         return Jt.T
+
+    def normal(self, theta: np.ndarray, r: np.ndarray, rw: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Normal equations of the weighted residual without forming the N x n Jacobian.
+
+        Parameters
+        ----------
+        theta : numpy.ndarray
+            Coefficients (n_theta,) (the value part is run first unless it was just run here).
+        r : numpy.ndarray
+            Residual (N,) at ``theta`` in the model output's units (e.g. y - measured).
+        rw : numpy.ndarray, optional
+            Per-point weights (N,) (default 1).
+
+        Returns
+        -------
+        A, g : numpy.ndarray
+            (W J)^T (W J) (n_theta, n_theta) and (W J)^T (W r) (n_theta,), W = diag(rw), summed
+            chunk by chunk (each chunk's Jacobian block lives in cache-sized scratch only).
+        """
+        theta = self._ensure_value(theta)
+        with np.errstate(all="ignore"):
+            S = self.ns["scalars"](theta, self.P)
+        spans = self._spans()
+        n = self.n_theta
+        r = np.asarray(r, float)
+
+        def part(c):
+            s, e = spans[c]
+            Jt = (np.empty if self._complete else np.zeros)((n, e - s))
+            self._fill(Jt, S, c, s, e)
+            rc = r[s:e]
+            if rw is not None:
+                Jt *= rw[s:e]
+                rc = rw[s:e] * rc
+            return Jt @ Jt.T, Jt @ rc
+
+        parts = self._map(part, list(range(len(spans))))
+        A = np.zeros((n, n))
+        g = np.zeros(n)
+        for a_, g_ in parts:
+            A += a_
+            g += g_
+        return A, g

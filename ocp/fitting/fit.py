@@ -33,7 +33,7 @@ from camber.symbolic.tyres.base import TyreModel
 
 from .data import TyreData
 from .least_squares import IterationPrinter, levenberg_marquardt
-from .residuals import ModelResidual, fit_cache_key
+from .residuals import ModelResidual, fit_cache_key, in_cache, value_pattern
 from .result import FitResult, StageResult, confidence_intervals, confidence_intervals_gram, group_errors
 from .stages import BOUNDS, Stage, stages_for
 
@@ -43,6 +43,9 @@ __all__ = ["fit_tyre", "FIXED_QUANTITIES", "determined_coefficients", "solve_lea
 #: quantities a fit never changes; give them explicitly (``fixed=``) or through the start values
 FIXED_QUANTITIES = ("FNOMIN", "UNLOADED_RADIUS", "LONGVL", "NOMPRES")
 MF_VERSIONS = ("mf52", "mf61", "mf62")
+#: values the Magic Formula builder reads while building (beyond zero/non-zero decisions, which
+#: the value pattern covers): MF 5.2's contact patch with Q_A1 = Q_A2 = 0 bakes in numbers from these
+BUILD_TIME_VALUES = {"mf52": ("UNLOADED_RADIUS", "VERTICAL_STIFFNESS", "FNOMIN")}
 
 
 def determined_coefficients(J: np.ndarray, names: list[str], tol: float = 1e-7) -> list[str]:
@@ -82,8 +85,30 @@ def determined_from_gram(G0: np.ndarray, names: list[str], tol: float = 1e-7) ->
     return [names[live[i]] for i in sorted(keep)]
 
 
-def _cached_parameters(key: str, build) -> dict:
-    """{coefficient: value} of the symbolic model, from the fit cache (or by building the model)."""
+def _structure_key(model: str, pure_only: bool, values: Mapping[str, float]) -> tuple:
+    """What the symbolic model and its generated residual code depend on, for the cache key: the
+    version, the set of keys given, the :func:`value_pattern` of each value (zero, one, sign) and the
+    few values read while the model is built (:data:`BUILD_TIME_VALUES`).  Coefficient values
+    themselves are inputs of the generated code, so another start file with the same keys and
+    pattern reuses it without SymPy."""
+    read = [k for k in BUILD_TIME_VALUES.get(model, ()) if k in values]
+    if "NOMPRES" not in values and "INFLPRES" in values:   # NOMPRES defaults to INFLPRES's value
+        read.append("INFLPRES")
+    return ("magic_formula", model, pure_only, sorted((k, value_pattern(v)) for k, v in values.items()),
+            sorted((k, float(values[k])) for k in set(read)))
+
+
+def _residual_key(model_key: str | None, output: str, values: Mapping[str, float], free) -> str | None:
+    """Cache key of a stage's generated residual: the model's structure key, the output and the
+    :func:`value_pattern` of every coefficient not in ``free`` (their values are inputs)."""
+    if model_key is None:
+        return None
+    return fit_cache_key(model_key, output, sorted((k, value_pattern(v)) for k, v in values.items() if k not in free))
+
+
+def _cached_parameters(key: str, build, values: Mapping[str, float]) -> dict:
+    """{coefficient: value} of the symbolic model, from the fit cache (or by building the model):
+    the given ``values`` for the keys they hold, the model's defaults for the others."""
     import json
     import os
     import tempfile
@@ -93,8 +118,10 @@ def _cached_parameters(key: str, build) -> dict:
     path = cache_dir() / "residual" / f"model-{key[:32]}.json"
     if path.exists():
         try:
-            return {k: float(v) for k, v in json.loads(path.read_text()).items()}
-        except (ValueError, OSError):
+            stored = json.loads(path.read_text())
+            given = {k.upper(): v for k, v in values.items() if isinstance(v, (int, float))}
+            return {k: float(given[k]) if k in given else float(v) for k, v in stored.items()}
+        except (ValueError, OSError, TypeError, AttributeError):
             pass
     m = build()
     params = {k: m.parameters[k].value for k in m.parameters}
@@ -104,6 +131,35 @@ def _cached_parameters(key: str, build) -> dict:
         json.dump(params, fh)
     os.replace(tmp, path)
     return params
+
+
+#: held coefficients: a residual generated for the fitted ones only (True; measured on 5*10^4 points
+#: with 5 of 22 held, 10-15 % faster than the candidates' residual with the held columns dropped),
+#: used when it is cached or derivable without SymPy; otherwise, and always with False, the
+#: candidates' residual with the held ones at their start values (a start file that holds other
+#: coefficients than the one that filled the cache then still skips SymPy)
+SUBSET_RESIDUAL = True
+
+
+class _Columns:
+    """``res`` with only the coefficients ``idx`` free, the others at ``theta0``."""
+
+    def __init__(self, res: ModelResidual, theta0: np.ndarray, idx: np.ndarray):
+        self.res, self.theta0, self.idx = res, np.asarray(theta0, float), np.asarray(idx, int)
+        self.model = res.model
+
+    def _full(self, x: np.ndarray) -> np.ndarray:
+        th = self.theta0.copy()
+        th[self.idx] = x
+        return th
+
+    def evaluate(self, U: np.ndarray, x: np.ndarray, jacobian: bool = True):
+        out = self.res.evaluate(U, self._full(x), jacobian)
+        return (out[0], out[1][:, self.idx]) if jacobian else out
+
+    def normal(self, U: np.ndarray, x: np.ndarray, r: np.ndarray, rw: np.ndarray | None = None):
+        A, g = self.res.normal(U, self._full(x), r, rw)
+        return A[np.ix_(self.idx, self.idx)], g[self.idx]
 
 
 class _NumpyCallback(ca.Callback):
@@ -156,13 +212,15 @@ class _GaussNewtonNLP:
 
     Variables are scaled, x = scale * z.  rho is the square (loss 'linear') or Huber's function
     with threshold ``delta`` in units of w r: rho(s) = s^2/2 for |s| <= delta, delta |s| - delta^2/2
-    beyond; its Gauss-Newton Hessian is J^T diag(w^2 [|s| <= delta]) J.
+    beyond; its Gauss-Newton Hessian is J^T diag(w^2 [|s| <= delta]) J.  With ``normal(x, r, rw)``
+    (weighted J^T J and J^T r without J, see :func:`levenberg_marquardt`) the N x n Jacobian is
+    never formed.
     """
 
-    def __init__(self, evaluate, residual, w, scale, delta=None, progress=None):
+    def __init__(self, evaluate, residual, w, scale, delta=None, progress=None, normal=None):
         self.evaluate, self.residual, self.w, self.scale = evaluate, residual, w, scale
-        self.delta, self.progress = delta, progress
-        self._x = self._xr = None
+        self.delta, self.progress, self.normal = delta, progress, normal
+        self._x = self._xr = self._xn = None
         self.evaluations = self.jacobian_evaluations = self.iterations = 0
         self._last_x = None
 
@@ -174,6 +232,25 @@ class _GaussNewtonNLP:
             self.jacobian_evaluations += 1
             self.evaluations += 1
         return self._r, self._J
+
+    def _normal_at(self, z):
+        """(r, A, g) at z: A the Gauss-Newton Hessian, g the gradient, both in x."""
+        x = z * self.scale
+        if self._xn is None or not np.array_equal(x, self._xn):
+            r = self._r_only(z)
+            s = self.w * r
+            if self.delta is None:
+                A, g = self.normal(x, r, self.w)
+                self.jacobian_evaluations += 1
+            else:
+                inside = np.abs(s) <= self.delta
+                A, _ = self.normal(x, r, self.w * inside)
+                psi = np.clip(s, -self.delta, self.delta)    # J^T (w psi) = (w J)^T (w (psi / w))
+                _, g = self.normal(x, np.divide(psi, self.w, out=np.zeros_like(psi), where=self.w != 0), self.w)
+                self.jacobian_evaluations += 2
+            self._n = (r, A, g)
+            self._xn = x
+        return self._n
 
     def _r_only(self, z):
         x = z * self.scale
@@ -199,6 +276,9 @@ class _GaussNewtonNLP:
         return [ca.DM(self.cost(z))]
 
     def grad_f(self, z, p):
+        if self.normal is not None:
+            r, _, g = self._normal_at(z)
+            return [ca.DM(self._rho(self.w * r)), ca.DM(g * self.scale)]
         r, J = self._rj(z)
         s = self.w * r
         psi = s if self.delta is None else np.clip(s, -self.delta, self.delta)
@@ -206,11 +286,16 @@ class _GaussNewtonNLP:
         return [ca.DM(self._rho(s)), ca.DM(g)]
 
     def hess(self, z, p, lam_f, lam_g):
-        r, J = self._rj(z)
-        s = self.w * r
-        h = self.w ** 2 if self.delta is None else self.w ** 2 * (np.abs(s) <= self.delta)
-        Js = J * self.scale
-        H = float(lam_f[0]) * (Js.T @ (Js * h[:, None]))
+        if self.normal is not None:
+            r, A, _ = self._normal_at(z)
+            s = self.w * r
+            H = float(lam_f[0]) * (A * np.outer(self.scale, self.scale))
+        else:
+            r, J = self._rj(z)
+            s = self.w * r
+            h = self.w ** 2 if self.delta is None else self.w ** 2 * (np.abs(s) <= self.delta)
+            Js = J * self.scale
+            H = float(lam_f[0]) * (Js.T @ (Js * h[:, None]))
         self.iterations += 1
         if self.progress is not None:
             x = z * self.scale
@@ -222,11 +307,11 @@ class _GaussNewtonNLP:
         return [ca.DM(sp_, H[np.array(rows, int), np.array(cols, int)])]
 
 
-def _ipopt_numpy(evaluate, residual, w, x0, lo, hi, max_iter: int, delta=None, progress=None):
+def _ipopt_numpy(evaluate, residual, w, x0, lo, hi, max_iter: int, delta=None, progress=None, normal=None):
     """IPOPT through callbacks on the NumPy residual/Jacobian (Gauss-Newton Hessian)."""
     n = len(x0)
     scale = np.where(np.abs(x0) > 1e-8, np.abs(x0), 1.0)
-    prob = _GaussNewtonNLP(evaluate, residual, w, scale, delta, progress)
+    prob = _GaussNewtonNLP(evaluate, residual, w, scale, delta, progress, normal)
     dense = ca.Sparsity.dense
     f_cb = _NumpyCallback("fit_f", prob.f, [("x", n), ("p", 0)], [("f", dense(1, 1))],
                           gradient=lambda x, p: [prob.grad_f(x, p)[1].T])
@@ -291,7 +376,7 @@ class _Solved:
 def solve_least_squares(evaluate: Callable, residual: Callable, x0, lo, hi, w, loss: str = "linear",
                         solver: str = "lm", max_iter: int = 200, initial: tuple | None = None,
                         progress: Callable | None = None, hessian: str = "gauss-newton",
-                        exact: Callable | None = None) -> _Solved:
+                        exact: Callable | None = None, normal: Callable | None = None) -> _Solved:
     """Minimise 0.5 sum rho(w r) over the box [lo, hi] by LM or IPOPT.
 
     Parameters
@@ -313,6 +398,10 @@ def solve_least_squares(evaluate: Callable, residual: Callable, x0, lo, hi, w, l
         ``progress(iteration, cost, step, lambda)`` per iteration.
     hessian : {'gauss-newton', 'exact'}
         IPOPT only; 'exact' calls ``exact(x0, lo, hi, max_iter)`` (CasADi's exact Hessian).
+    normal : callable, optional
+        ``normal(x, r, rw) -> (A, g)``, the weighted normal equations without the N x n Jacobian
+        (see :func:`levenberg_marquardt`), for LM and IPOPT's Gauss-Newton Hessian; LM's returned
+        ``jacobian`` is then None.
 
     Returns
     -------
@@ -327,7 +416,7 @@ def solve_least_squares(evaluate: Callable, residual: Callable, x0, lo, hi, w, l
     """
     if solver == "lm":
         out = levenberg_marquardt(evaluate, x0, lo, hi, weights=w, loss=loss, max_iter=max_iter, initial=initial,
-                                  residual=residual, progress=progress)
+                                  residual=residual, progress=progress, normal=normal)
         gram = out.gram if loss == "linear" else None
         return _Solved(out.x, out.iterations, out.evaluations, out.jacobian_evaluations, out.status, out.success,
                        out.residual, out.jacobian, gram)
@@ -338,11 +427,11 @@ def solve_least_squares(evaluate: Callable, residual: Callable, x0, lo, hi, w, l
         x, its, status, ok, evals, jevals = exact(x0, lo, hi, max_iter)
     else:
         x, its, status, ok, evals, jevals = _ipopt_numpy(evaluate, residual, w, x0, lo, hi, max_iter,
-                                                         progress=progress)
+                                                         progress=progress, normal=normal)
         if loss == "huber":
             delta = huber_scale(w * residual(np.clip(x, lo, hi)))
             x, its2, status, ok, evals2, jevals2 = _ipopt_numpy(evaluate, residual, w, np.clip(x, lo, hi), lo, hi,
-                                                                max_iter, delta=delta, progress=progress)
+                                                                max_iter, delta=delta, progress=progress, normal=normal)
             its, evals, jevals = its + its2, evals + evals2 + 1, jevals + jevals2
             status = f"{status} (Huber, delta {delta:.4g} in units of w r)"
     x = np.clip(x, lo, hi)   # IPOPT relaxes bounds by ~1e-8
@@ -440,7 +529,7 @@ def fit_tyre(data: TyreData, model: str | TyreModel = "mf61", mode: str | tuple 
                               "missing: give them in fixed= or in the start file")
         stages = stages_for(mode)
         pure_only = all(s.output in ("Fx0", "Fy0") for s in stages)   # then the pure-slip model suffices
-        model_key = fit_cache_key("magic_formula", model, pure_only, sorted(values.items()))
+        model_key = fit_cache_key(*_structure_key(model, pure_only, values))
         built: dict = {}
 
         def build_model():
@@ -450,7 +539,7 @@ def fit_tyre(data: TyreData, model: str | TyreModel = "mf61", mode: str | tuple 
             return built["model"]
 
         values_start = dict(values)
-        coefficient_defaults = _cached_parameters(model_key, build_model)
+        coefficient_defaults = _cached_parameters(model_key, build_model, values_start)
         values = {**coefficient_defaults, **values}
         tyre_model = build_model
         name = model
@@ -494,21 +583,25 @@ def fit_tyre(data: TyreData, model: str | TyreModel = "mf61", mode: str | tuple 
         y = sub.outputs[stage.channel]
         wch = (weights or {}).get(stage.channel, 1.0)
         w = np.broadcast_to(np.asarray(wch, float), (len(data),))[mask] if np.ndim(wch) else np.full(len(sub), float(wch))
-        key = None if model_key is None else fit_cache_key(
-            model_key, stage.output, sorted((k, v) for k, v in values.items() if k not in candidates))
+        key = _residual_key(model_key, stage.output, values, candidates)
         res = ModelResidual(tyre_model, stage.output, candidates, values, cache_key=key)
         theta0 = np.array([values[k] for k in candidates])
-        y0, J0 = res.evaluate(U, theta0)
-        Jw0 = J0 if np.all(w == 1.0) else J0 * w[:, None]
-        fitted = determined_from_gram(Jw0.T @ Jw0, candidates)
-        del Jw0
+        y0 = res.evaluate(U, theta0, jacobian=False)
+        w_uniform = bool(np.all(w == 1.0))
+        # (w J)^T (w J) and (w J)^T (w r) at the start, chunk by chunk (the N x n J is never formed)
+        A0, g0 = res.normal(U, theta0, y0 - y, None if w_uniform else w)
+        fitted = determined_from_gram(A0, candidates)
         held = [k for k in candidates if k not in fitted]
         idx = np.array([candidates.index(k) for k in fitted], int)
-        start_jacobian = J0[:, idx]
-        if len(fitted) < len(candidates):   # a residual of the fitted ones only: no column copies per step
-            key = None if model_key is None else fit_cache_key(
-                model_key, stage.output, sorted((k, v) for k, v in values.items() if k not in fitted))
-            res = res.subset(fitted, cache_key=key)
+        start_normal = (A0[np.ix_(idx, idx)], g0[idx])
+        if len(fitted) < len(candidates):
+            key = _residual_key(model_key, stage.output, values, fitted)
+            # a residual of the fitted ones only when it costs no SymPy build (derived from the graph
+            # built just now, or in the cache); else the same code with the held ones at their start
+            if SUBSET_RESIDUAL and (res.has_graph or in_cache(key, stage.output, fitted)):
+                res = res.subset(fitted, cache_key=key)
+            else:
+                res = _Columns(res, theta0, idx)
 
         def evaluate(th, jacobian=True):
             return res.evaluate(U, th, jacobian)
@@ -525,10 +618,13 @@ def fit_tyre(data: TyreData, model: str | TyreModel = "mf61", mode: str | tuple 
 
         out = solve_least_squares(lambda th: (lambda yj: (yj[0] - y, yj[1]))(evaluate(th)),
                                   lambda th: evaluate(th, False) - y, x0, lo, hi, w, loss=loss, solver=solver,
-                                  max_iter=max_iter, initial=(y0 - y, start_jacobian), progress=printer,
-                                  hessian=hessian, exact=exact)
+                                  max_iter=max_iter, initial=(y0 - y, start_normal), progress=printer,
+                                  hessian=hessian, exact=exact,
+                                  normal=lambda th, r_, rw_: res.normal(U, th, r_, rw_))
         x, its, evals, status, ok = out.x, out.iterations, out.evaluations, out.status, out.success
         r, Jf = out.residual, out.jacobian
+        if out.gram is None and Jf is None:    # Huber with LM: the CI needs J at the solution
+            Jf = evaluate(x)[1]
         if out.gram is not None:
             ci = confidence_intervals_gram(out.gram, float(np.sum((r * w) ** 2)), len(r))
         else:

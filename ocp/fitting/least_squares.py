@@ -53,8 +53,8 @@ class LMResult:
         Residual evaluations (start and every trial point).
     status : str
     success : bool
-    jacobian : numpy.ndarray
-        Jacobian (N, n) at ``x`` (unweighted).
+    jacobian : numpy.ndarray or None
+        Jacobian (N, n) at ``x`` (unweighted); None when solved with ``normal``.
     residual : numpy.ndarray
         Residual (N,) at ``x`` (unweighted).
     jacobian_evaluations : int
@@ -69,7 +69,7 @@ class LMResult:
     evaluations: int
     status: str
     success: bool
-    jacobian: np.ndarray
+    jacobian: np.ndarray | None
     residual: np.ndarray
     jacobian_evaluations: int = 0
     gram: np.ndarray | None = None
@@ -144,7 +144,8 @@ def levenberg_marquardt(fun: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray
                         max_iter: int = 200, tol: float = 1e-10, lambda0: float = 1e-3,
                         callback: Callable | None = None, initial: tuple | None = None,
                         residual: Callable[[np.ndarray], np.ndarray] | None = None,
-                        progress: Callable[[int, float, float, float | None], None] | None = None) -> LMResult:
+                        progress: Callable[[int, float, float, float | None], None] | None = None,
+                        normal: Callable[[np.ndarray, np.ndarray, np.ndarray], tuple] | None = None) -> LMResult:
     """Solve the least-squares problem.
 
     Parameters
@@ -171,6 +172,12 @@ def levenberg_marquardt(fun: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray
     progress : callable, optional
         ``progress(iteration, cost, relative step, lambda)`` after each accepted step, e.g. an
         :class:`IterationPrinter`.
+    normal : callable, optional
+        ``normal(x, r, rw) -> ((rw J)^T (rw J), (rw J)^T (rw r))`` at a point where ``residual``
+        was just evaluated (r its value, rw the per-point weights of the loss there).  With it (and
+        ``residual``) the N x n Jacobian is never formed: ``fun`` is not called, ``initial`` may be
+        ``(r, (A, g))`` with A and g for the weights ``weights`` (used with ``loss='linear'``), and
+        ``LMResult.jacobian`` is None.
 
     Returns
     -------
@@ -181,7 +188,12 @@ def levenberg_marquardt(fun: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray
     lo = np.full(n, -np.inf) if lower is None else np.asarray(lower, float)
     hi = np.full(n, np.inf) if upper is None else np.asarray(upper, float)
     x = np.clip(x, lo, hi)
-    r, J = fun(x) if initial is None or np.any(x != np.asarray(x0, float)) else initial
+    fresh = initial is None or np.any(x != np.asarray(x0, float))
+    if normal is not None and residual is not None:
+        r, J = (residual(x), None) if fresh else initial
+    else:
+        normal = None
+        r, J = fun(x) if fresh else initial
     w = np.ones_like(r) if weights is None else np.asarray(weights, float)
     uniform = bool(np.all(w == 1.0))
     evals, jevals = 1, 1
@@ -192,7 +204,9 @@ def levenberg_marquardt(fun: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray
     def weights_at(r_):
         return w * _robust_weights(w * r_, huber_delta) ** 0.5 if loss == "huber" else w
 
-    def normal(J_, r_, rw_):
+    def normal_eq(x_, J_, r_, rw_):
+        if normal is not None:
+            return normal(x_, r_, None if uniform and loss == "linear" else rw_)
         if uniform and loss == "linear":      # no weights: skip the N x n weighted copy
             return J_.T @ J_, J_.T @ r_
         Jw = J_ * rw_[:, None]
@@ -200,7 +214,12 @@ def levenberg_marquardt(fun: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray
 
     rw = weights_at(r)
     cost = costs(r, rw)
-    A, g = normal(J, r, rw)
+    if isinstance(J, tuple) and loss == "linear":
+        (A, g), J = J, None
+    else:
+        A, g = normal_eq(x, J, r, rw)
+    if normal is not None:
+        J = None
     lam = lambda0
     status, success = "maximum iterations reached", False
     it = 0
@@ -228,13 +247,15 @@ def levenberg_marquardt(fun: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray
         if not improved:
             status, success = "no decrease along the damped step (converged to the achievable accuracy)", True
             break
-        if J_new is None:
+        if J_new is None and normal is None:
             r_new, J_new = fun(x_new)
+            jevals += 1
+        elif normal is not None:
             jevals += 1
         dx = float(np.max(np.abs(x_new - x) / (np.abs(x) + 1e-8))) if n else 0.0
         dc = (cost - cost_new) / max(cost, 1e-300)
         x, r, J, rw, cost = x_new, r_new, J_new, rw_new, cost_new
-        A, g = normal(J, r, rw)
+        A, g = normal_eq(x, J, r, rw)
         lam = max(lam / 10, 1e-12)
         if callback is not None:
             callback(it, x, cost)

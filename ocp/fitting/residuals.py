@@ -1,15 +1,19 @@
 """Residuals of a tyre model against data, with exact Jacobians, evaluated as NumPy arrays.
 
 The model expression of one output (e.g. MF ``Fy0``) is translated to CasADi SX with the fitted
-coefficients as symbols and every other coefficient folded in as a number; CasADi's AD gives the
+coefficients as symbols, the other coefficients as a second input vector (``fixed_names``; only
+values 0 and 1 are built in as constants, which CasADi folds away); CasADi's AD gives the
 Jacobian with respect to the fitted coefficients; :mod:`.emit` turns value and Jacobian into
 staged, vectorised NumPy code (data-only terms computed once per data set, coefficient-only terms
 once per call, the Jacobian part reusing the value part's intermediates).  Data stay NumPy arrays
-(passed as inputs, never baked in as constants) and are evaluated in cache-sized chunks.  The
-generated code is cached on disk (``$CAMBER_CACHE_DIR/residual``) keyed by the model, the fixed
-coefficient values and camber's source, so a repeated fit skips SymPy and CasADi altogether; each
-entry stores the SHA-256 of its code, which is checked before the code is executed (a mismatch is
-treated as a corrupt entry and rebuilt).
+(passed as inputs, never baked in as constants) and are evaluated in cache-sized chunks; a fit
+needs only J^T J and J^T r, summed chunk by chunk (:meth:`ModelResidual.normal`), so the N x n
+Jacobian is formed only on request.  The generated code is cached on disk
+(``$CAMBER_CACHE_DIR/residual``) keyed by the model's structure (its keys and the zero/one/sign
+pattern of the fixed values, :func:`value_pattern`), the output, the fitted names and camber's
+source, so a repeated fit, and a fit of another tyre with the same .tir keys, skips SymPy and
+CasADi altogether; each entry stores the SHA-256 of its code, which is checked before the code is
+executed (a mismatch is treated as a corrupt entry and rebuilt).
 """
 
 from __future__ import annotations
@@ -33,7 +37,7 @@ from camber.symbolic.tyres.base import STANDARD_INPUTS, TyreModel
 
 from .emit import StagedResidual, load_staged, staged_source
 
-__all__ = ["ModelResidual", "CHUNK", "fit_cache_key"]
+__all__ = ["ModelResidual", "CHUNK", "THREADS", "fit_cache_key", "value_pattern"]
 
 
 def fit_cache_key(*parts) -> str:
@@ -77,18 +81,51 @@ def _digest(source: str) -> str:
     return hashlib.sha256(source.encode()).hexdigest()
 
 
-def _read_entry(path: Path) -> str | None:
-    """The staged source of a cache entry if its SHA-256 matches, else None."""
+def _entry_digest(source: str, fixed: list, folded: dict) -> str:
+    return _digest(source + "\n#fixed " + json.dumps(list(fixed)) + "\n#folded " + json.dumps(folded, sort_keys=True))
+
+
+def _read_entry(path: Path) -> tuple[str, list, dict] | None:
+    """(staged source, names of its fixed inputs, {name: value} of the values built in as
+    constants) of a cache entry if its SHA-256 matches, else None."""
     try:
         payload = json.loads(path.read_text())
-        source = payload["staged"]
-        if isinstance(source, str) and payload.get("sha256") == _digest(source):
-            return source
+        source, fixed, folded = payload["staged"], payload["fixed"], payload["folded"]
+        if (isinstance(source, str) and isinstance(fixed, list) and all(isinstance(k, str) for k in fixed)
+                and isinstance(folded, dict) and payload.get("sha256") == _entry_digest(source, fixed, folded)):
+            return source, fixed, folded
     except (OSError, ValueError, KeyError, TypeError):
         pass
     return None
 
+
+def value_pattern(v: float) -> str:
+    """What of a fixed coefficient's value the generated code depends on: '0' and '1' (kept as
+    constants, CasADi folds them away) or the sign of any other value ('+', '-'; an input)."""
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        return repr(v)
+    if v == 0.0 or v == 1.0:
+        return repr(v)
+    return "+" if v > 0 else ("-" if v < 0 else "nan")
+
+
+def is_folded(v: float) -> bool:
+    """A fixed value built into the generated code as a constant (0 and 1), not passed as input."""
+    return float(v) in (0.0, 1.0)
+
+def in_cache(cache_key: str | None, output: str, fitted: Sequence[str]) -> bool:
+    """Whether the disk cache holds a valid entry (SHA-256 checked) of generated residual code for
+    this key, output and fitted list."""
+    if cache_key is None:
+        return False
+    path = _entry(cache_key, output, list(fitted))
+    return path.exists() and _read_entry(path) is not None
+
+
 CHUNK = 8192   # points per NumPy evaluation (measured on 5*10^4 points: 8192 about 13 % faster than 4096)
+THREADS = False   # chunks on os.cpu_count() threads: measured no faster on a loaded 2-core machine
 
 
 @dataclass
@@ -118,27 +155,48 @@ class ModelResidual:
         self._function = None
         self._bound = None
         self.cache_hit = False
+        self.fixed_names: list[str] = []
+        self._folded: dict = {}      # fixed coefficients built in as constants (0 or 1)
         if self.cache_key is not None:
             entry = _entry(self.cache_key, self.output, self.fitted)
-            source = _read_entry(entry) if entry.exists() else None
-            if source is not None:
+            found = _read_entry(entry) if entry.exists() else None
+            # the code fits these values: the fixed inputs are given, the built-in constants equal
+            if found is not None and all(k in self.values and not is_folded(self.values[k]) for k in found[1]) \
+                    and all(k in self.values and float(self.values[k]) == v for k, v in found[2].items()):
                 try:
-                    self._namespace = load_staged(source)
-                    self.cache_hit = True
-                    return
+                    self._namespace = load_staged(found[0])
+                    self.fixed_names = list(found[1])
+                    if self._namespace.get("N_FIXED") == len(self.fixed_names):
+                        self.cache_hit = True
+                        return
                 except Exception:  # an entry that does not run: rebuild it
                     pass
         self._build()
         if self.cache_key is not None:
             _store(_entry(self.cache_key, self.output, self.fitted),
-                   {"staged": self._source, "sha256": _digest(self._source)})
+                   {"staged": self._source, "fixed": self.fixed_names, "folded": self._folded,
+                    "sha256": _entry_digest(self._source, self.fixed_names, self._folded)})
 
     @property
     def function(self) -> ca.Function:
-        """The CasADi Function (u, theta) -> (y, J) (built on demand after a cache hit)."""
+        """The CasADi Function (u, theta) -> (y, J), fixed coefficients at ``values`` (built on
+        demand after a cache hit)."""
         if self._function is None:
             self._build()
         return self._function
+
+    @property
+    def fixed_values(self) -> np.ndarray:
+        """Values (SI) of the fixed coefficients the generated code takes as inputs (``fixed_names``)."""
+        return np.array([float(self.values[k]) for k in self.fixed_names])
+
+    @property
+    def has_graph(self) -> bool:
+        """Whether this residual's CasADi graph was built in this process (then :meth:`subset` needs
+        no SymPy)."""
+        return getattr(self, "_graph", None) is not None
+
+    in_cache = staticmethod(lambda cache_key, output, fitted: in_cache(cache_key, output, fitted))
 
     def subset(self, fitted: Sequence[str], cache_key: str | None = None) -> "ModelResidual":
         """The residual with only ``fitted`` free (the others at ``values``), derived from this one's
@@ -148,12 +206,24 @@ class ModelResidual:
 
     def _build(self) -> None:
         if self.graph is not None:
-            u, th_full, y_full, names = self.graph
+            u, th_full, p_full, y_full, names, fixed_full, self._folded_parent = self.graph
+            self.fixed_names = sorted(set(fixed_full) | {n for n in names if n not in self.fitted
+                                                         and not is_folded(self.values[n])})
+            self._folded = {**self._folded_parent,
+                            **{n: float(self.values[n]) for n in names if n not in self.fitted
+                               and is_folded(self.values[n])}}
             th = ca.SX.sym("theta", len(self.fitted))
-            values = ca.vertcat(*[th[self.fitted.index(n)] if n in self.fitted else float(self.values[n])
-                                  for n in names])
-            y = ca.substitute(y_full, th_full, values)
-            self._finish(u, th, y)
+            p = ca.SX.sym("fixed", len(self.fixed_names))
+
+            def term(n):
+                if n in self.fitted:
+                    return th[self.fitted.index(n)]
+                return float(self.values[n]) if is_folded(self.values[n]) else p[self.fixed_names.index(n)]
+
+            old = ca.vertcat(th_full, p_full)
+            new = ca.vertcat(*([term(n) for n in names] + [p[self.fixed_names.index(n)] for n in fixed_full]))
+            y = ca.substitute(y_full, old, new) if old.numel() else y_full
+            self._finish(u, th, p, y)
             return
         if callable(self.model) and not isinstance(self.model, TyreModel):
             self.model = self.model()
@@ -163,24 +233,37 @@ class ModelResidual:
                               f"in its '{self.output}' equations")
         u = ca.SX.sym("u", len(STANDARD_INPUTS))
         th = ca.SX.sym("theta", len(self.fitted))
+        # fixed values other than 0 and 1 are inputs: the code depends only on value_pattern()
+        self.fixed_names = sorted(n for n in self.model.parameters
+                                  if n not in self.fitted and not is_folded(self.values[n]))
+        self._folded = {n: float(self.values[n]) for n in self.model.parameters
+                        if n not in self.fitted and is_folded(self.values[n])}
+        p = ca.SX.sym("fixed", len(self.fixed_names))
         symbols = {s: u[i] for i, s in enumerate(STANDARD_INPUTS)}
         for name in self.model.parameters:
             sym = sp.Symbol(name, real=True)
-            symbols[sym] = th[self.fitted.index(name)] if name in self.fitted else ca.SX(float(self.values[name]))
+            if name in self.fitted:
+                symbols[sym] = th[self.fitted.index(name)]
+            elif name in self.fixed_names:
+                symbols[sym] = p[self.fixed_names.index(name)]
+            else:
+                symbols[sym] = ca.SX(float(self.values[name]))
         (y,) = to_casadi([self.model.expression(self.output)], symbols)
-        self._graph = (u, th, y, list(self.fitted))
-        self._finish(u, th, y)
+        self._graph = (u, th, p, y, list(self.fitted), list(self.fixed_names), dict(self._folded))
+        self._finish(u, th, p, y)
 
-    def _finish(self, u, th, y) -> None:
-        self._function = ca.Function(f"residual_{self.output}", [u, th], [y, ca.densify(ca.jacobian(y, th))],
-                                     ["u", "theta"], ["y", "J"])
-        self._source = staged_source(self._function)
+    def _finish(self, u, th, p, y) -> None:
+        fp = ca.Function(f"residual_{self.output}", [u, th, p], [y, ca.densify(ca.jacobian(y, th))],
+                         ["u", "theta", "fixed"], ["y", "J"])
+        y_v, J_v = fp(u, th, ca.DM(self.fixed_values))
+        self._function = ca.Function(f"residual_{self.output}", [u, th], [y_v, J_v], ["u", "theta"], ["y", "J"])
+        self._source = staged_source(fp)
         self._namespace = load_staged(self._source)
 
     def bind(self, U: np.ndarray) -> StagedResidual:
         """The residual on one 7 x N input matrix (data-only terms computed now, once)."""
         if self._bound is None or self._bound[0] is not U:
-            self._bound = (U, StagedResidual(self._namespace, U, CHUNK))
+            self._bound = (U, StagedResidual(self._namespace, U, CHUNK, THREADS, self.fixed_values))
         return self._bound[1]
 
     def evaluate(self, U: np.ndarray, theta: np.ndarray, jacobian: bool = True):
@@ -191,3 +274,26 @@ class ModelResidual:
             J = b.jacobian(theta)          # the value part only if not just run at this theta
             return b.last_value.copy(), J
         return b.value(theta).copy()
+
+    def normal(self, U: np.ndarray, theta: np.ndarray, r: np.ndarray, rw: np.ndarray | None = None):
+        """(W J)^T (W J) and (W J)^T (W r) at ``theta`` without forming J (N x n).
+
+        Parameters
+        ----------
+        U : numpy.ndarray
+            Inputs (7, N), the same array object as in :meth:`evaluate` to reuse the bound data.
+        theta : numpy.ndarray
+            Fitted coefficients (n,) (SI).
+        r : numpy.ndarray
+            Residual (N,) at ``theta``, model minus measured, in the output's unit.
+        rw : numpy.ndarray, optional
+            Per-point weights (N,).
+
+        Returns
+        -------
+        A : numpy.ndarray
+            (n, n).
+        g : numpy.ndarray
+            (n,).
+        """
+        return self.bind(U).normal(theta, r, rw)

@@ -331,3 +331,197 @@ def test_scalar_channel_weight_does_not_move_the_optimum(lateral, start):
     for k in a.fitted:
         assert a.values[k] == pytest.approx(b.values[k], rel=1e-6, abs=1e-3 * b.ci[k]), k
     assert a.ci == pytest.approx(b.ci, rel=1e-6)         # intervals from the unweighted scale
+
+
+# ------------------------------------------------------------------------------------------
+# normal equations per chunk, threads, cache keyed by structure
+# ------------------------------------------------------------------------------------------
+
+def test_normal_equations_per_chunk_equal_the_jacobian_products(lm_fit, start, lateral):
+    res, U, y, x0 = _stage_residual(lm_fit, start, lateral)
+    ns = res._namespace
+    rng = np.random.default_rng(5)
+    rw = rng.uniform(0.5, 2.0, U.shape[1])
+    plain = StagedResidual(ns, U, chunk=100, threads=False, fixed=res.fixed_values)   # 4 chunks
+    threaded = StagedResidual(ns, U, chunk=100, threads=True, fixed=res.fixed_values)
+    y0 = plain.value(x0)
+    J = plain.jacobian(x0)
+    r = y0 - y
+    for weights in (None, rw):
+        Jw = J if weights is None else J * weights[:, None]
+        rr = r if weights is None else weights * r
+        for b in (plain, threaded):
+            A, g = b.normal(x0, r, weights)
+            np.testing.assert_allclose(A, Jw.T @ Jw, rtol=1e-12, atol=1e-12 * np.abs(Jw.T @ Jw).max())
+            np.testing.assert_allclose(g, Jw.T @ rr, rtol=1e-12, atol=1e-12 * np.abs(Jw.T @ rr).max())
+    # threads change the schedule, not the numbers
+    np.testing.assert_array_equal(threaded.value(x0), y0)
+    np.testing.assert_array_equal(threaded.jacobian(x0), J)
+
+
+def test_lm_on_normal_equations_equals_lm_on_the_jacobian():
+    t = np.linspace(0, 4, 60)
+    y = 3.0 * np.exp(-1.7 * t) - 0.4 + 0.02 * np.sin(7 * t)
+    w = 1.0 + 0.5 * np.cos(t)
+
+    def model(th):
+        a, b, c = th
+        e = np.exp(-b * t)
+        return a * e + c, np.column_stack([e, -a * t * e, np.ones_like(t)])
+
+    def fun(th):
+        m, J = model(th)
+        return m - y, J
+
+    calls = {"normal": 0}
+
+    def normal(th, r, rw):
+        calls["normal"] += 1
+        J = model(th)[1]
+        Jw = J if rw is None else J * rw[:, None]
+        return Jw.T @ Jw, Jw.T @ (r if rw is None else rw * r)
+
+    for loss in ("linear", "huber"):
+        ref = levenberg_marquardt(fun, [1.0, 5.0, 0.5], weights=w, loss=loss, residual=lambda th: fun(th)[0],
+                                  tol=1e-14)
+        out = levenberg_marquardt(fun, [1.0, 5.0, 0.5], weights=w, loss=loss, residual=lambda th: fun(th)[0],
+                                  tol=1e-14, normal=normal)
+        np.testing.assert_allclose(out.x, ref.x, rtol=1e-10)
+        assert out.jacobian is None and out.iterations == ref.iterations
+        assert out.jacobian_evaluations == ref.jacobian_evaluations
+    assert calls["normal"] > 2
+
+
+def _other_tyre(values: dict, factor: float = 1.03) -> dict:
+    """Another tyre with the same .tir keys: every value other than 0 and 1 scaled."""
+    return {k: v if v in (0.0, 1.0) else factor * v for k, v in values.items()}
+
+
+def test_generated_code_does_not_depend_on_fixed_values(tmp_path, monkeypatch, lm_fit, start, lateral):
+    from camber.ocp.fitting.fit import _residual_key
+
+    monkeypatch.setenv("CAMBER_CACHE_DIR", str(tmp_path))
+    st = lm_fit.stage("fy0")
+    a = dict(lm_fit.values)
+    b = _other_tyre(a)
+    free = list(st.fitted)
+    key_a, key_b = (_residual_key("m", "Fy0", v, free) for v in (a, b))
+    assert key_a == key_b
+    assert "LMUY" not in free and a["LMUY"] == 1.0 and a["FNOMIN"] > 0
+    assert _residual_key("m", "Fy0", {**a, "LMUY": 0.0}, free) != key_a    # 0 and 1 fold terms away
+    assert _residual_key("m", "Fy0", {**a, "LMUY": 0.9}, free) != key_a
+    assert _residual_key("m", "Fy0", {**a, "LMUY": 0.8}, free) == _residual_key("m", "Fy0", {**a, "LMUY": 0.9}, free)
+    assert _residual_key("m", "Fy0", {**a, "FNOMIN": -a["FNOMIN"]}, free) != key_a   # the sign too
+
+    def model(v):
+        return magic_formula(v, "mf61", combined=False, name="mf61", where="test", forces_only=True)
+
+    first = ModelResidual(model(a), "Fy0", free, a, cache_key=key_a)
+    assert not first.cache_hit and first.fixed_names
+    # the cached code of tyre a, evaluated with the values of tyre b, is tyre b's residual
+    hit = ModelResidual(lambda: pytest.fail("SymPy model built on a cache hit"), "Fy0", free, b, cache_key=key_b)
+    assert hit.cache_hit
+    U = lateral.input_matrix(b["LONGVL"], b["NOMPRES"])
+    theta = np.array([b[k] for k in free])
+    y, J = hit.evaluate(U, theta)
+    fresh = ModelResidual(model(b), "Fy0", free, b)
+    assert fresh._source == first._source
+    fm = fresh.function.map(U.shape[1])                # CasADi's own evaluation with b's constants
+    yc, Jc = (np.array(v) for v in fm(U, ca.repmat(ca.DM(theta), 1, U.shape[1])))
+    np.testing.assert_allclose(y, yc.ravel(), rtol=1e-13, atol=1e-9)
+    np.testing.assert_allclose(J, Jc.reshape(U.shape[1], -1), rtol=1e-12, atol=1e-9)
+    assert np.max(np.abs(y - first.evaluate(U, theta, jacobian=False))) > 1.0   # the values did matter
+    # an entry whose built-in constants (0, 1) differ from the values is refused even under its key
+    changed = ModelResidual(first.model, "Fy0", free, {**b, "LMUY": 0.9}, cache_key=key_b)
+    assert not changed.cache_hit and "LMUY" in changed.fixed_names
+
+
+def test_fit_of_another_tyre_reuses_the_cache_without_sympy(tmp_path, monkeypatch, lateral, start):
+    import camber.ocp.fitting.fit as fit_module
+
+    other = _other_tyre(start)
+    monkeypatch.setenv("CAMBER_CACHE_DIR", str(tmp_path / "reference"))
+    ref = fit_tyre(lateral, "mf61", "fy0", start=start, verbose=False)   # built from scratch
+    monkeypatch.setenv("CAMBER_CACHE_DIR", str(tmp_path / "shared"))
+    fit_tyre(lateral, "mf61", "fy0", start=other, verbose=False)          # fills the cache
+    monkeypatch.setattr(fit_module, "magic_formula", lambda *a, **k: pytest.fail("SymPy model built"))
+    res = fit_tyre(lateral, "mf61", "fy0", start=start, verbose=False)
+    s, r = res.stage("fy0"), ref.stage("fy0")
+    assert s.fitted == r.fitted and s.iterations == r.iterations
+    assert s.rmse == pytest.approx(r.rmse, rel=1e-10)
+    for k in s.fitted:
+        assert s.values[k] == pytest.approx(r.values[k], rel=1e-8, abs=1e-12), k
+
+
+def test_build_time_value_decisions_are_covered_by_the_cache_key():
+    # the fit cache keys the Magic Formula model by its keys and each value's zero/one/sign pattern,
+    # plus BUILD_TIME_VALUES; a builder decision on another value must be added there (this fails)
+    import importlib
+    from pathlib import Path
+
+    from camber.ocp.fitting.fit import BUILD_TIME_VALUES
+
+    mf = importlib.import_module("camber.symbolic.tyres.magic_formula")
+
+    read = set()
+    for f in Path(mf.__file__).parent.glob("*.py"):
+        read |= set(re.findall(r"\bc\.value\(\"([A-Z0-9_]+)\"\)", f.read_text()))
+    zero_or_sign = {"PHYP1", "PHYP2", "QDRP1", "NOMPRES", "PDYP4", "Q_A1", "Q_A2"}   # tests on 0 or > 0
+    assert read, "no c.value(...) found: the scan is broken"
+    assert read <= zero_or_sign | set(BUILD_TIME_VALUES["mf52"]), sorted(read - zero_or_sign)
+
+
+def test_compiled_staged_code_is_cached_and_checked(tmp_path, monkeypatch, lm_fit, start, lateral):
+    import camber.ocp.fitting.emit as emit
+
+    monkeypatch.setenv("CAMBER_CACHE_DIR", str(tmp_path))
+    res, U, _, x0 = _stage_residual(lm_fit, start, lateral)
+    src = res._source + "\n# test copy\n"            # a source this process has not loaded
+    monkeypatch.setattr(emit, "_LOADED", {})
+    y_ref = StagedResidual(load_staged(src), U, fixed=res.fixed_values).value(x0)
+    import hashlib
+
+    (path,) = (tmp_path / "residual").glob(f"code-{hashlib.sha256(src.encode()).hexdigest()[:32]}-*.bin")
+    # a fresh load uses the stored code object: no compile
+    monkeypatch.setattr(emit, "_LOADED", {})
+    monkeypatch.setattr(emit, "compile", lambda *a, **k: pytest.fail("compiled again"), raising=False)
+    np.testing.assert_array_equal(StagedResidual(load_staged(src), U, fixed=res.fixed_values).value(x0), y_ref)
+    monkeypatch.delattr(emit, "compile")
+    # damaged marshal data (digest no longer matches): compiled again and rewritten, same result
+    blob = bytearray(path.read_bytes())
+    blob[-5] ^= 0xFF
+    path.write_bytes(bytes(blob))
+    monkeypatch.setattr(emit, "_LOADED", {})
+    np.testing.assert_array_equal(StagedResidual(load_staged(src), U, fixed=res.fixed_values).value(x0), y_ref)
+    assert path.read_bytes() != bytes(blob)
+
+
+@pytest.mark.parametrize("delta", [None, 0.05])
+def test_ipopt_gauss_newton_terms_from_normal_equations_equal_those_from_the_jacobian(delta):
+    from camber.ocp.fitting.fit import _GaussNewtonNLP
+
+    t = np.linspace(0, 4, 50)
+    y = 3.0 * np.exp(-1.7 * t) - 0.4 + 0.1 * np.sin(9 * t)
+    w = np.where(t < 3.5, 1.0 + 0.5 * np.cos(t), 0.0)       # some zero weights
+
+    def model(th):
+        e = np.exp(-th[1] * t)
+        return th[0] * e + th[2] - y, np.column_stack([e, -th[0] * t * e, np.ones_like(t)])
+
+    def normal(th, r, rw):
+        J = model(th)[1] * rw[:, None]
+        return J.T @ J, J.T @ (rw * r)
+
+    scale = np.array([2.0, 1.5, 0.5])
+    z = np.array([1.1, 1.2, -0.9])
+    ref = _GaussNewtonNLP(model, lambda th: model(th)[0], w, scale, delta)
+    new = _GaussNewtonNLP(model, lambda th: model(th)[0], w, scale, delta, normal=normal)
+    f0, g0 = (np.array(v) for v in ref.grad_f(z, None))
+    f1, g1 = (np.array(v) for v in new.grad_f(z, None))
+    np.testing.assert_allclose(f1, f0, rtol=1e-14)
+    np.testing.assert_allclose(g1, g0, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(np.array(new.hess(z, None, [2.0], [])[0]), np.array(ref.hess(z, None, [2.0], [])[0]),
+                               rtol=1e-12, atol=1e-14)
+    if delta is not None:   # the threshold cuts: some points outside
+        s = w * model(z * scale)[0]
+        assert 0 < np.sum(np.abs(s) > delta) < np.sum(w > 0)
