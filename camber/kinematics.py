@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from camber.codegen.files import atomic_write, check_writable
+from camber.codegen.files import atomic_write, check_writable, write_csv
 from camber.codegen.kinematics import CompiledCorner, compile_corner
 from camber.symbolic.errors import CamberError, CamberWarning, one_of
 from camber.symbolic.kinematics.closure import POSE_PARAMETERS, design_contact_point
@@ -160,12 +160,9 @@ class KinematicsCurves:
         """Write the columns in display units, with unit suffixes (``camber_deg_FL`` -> ``camber_FL_deg``)."""
         path = check_writable(path, force)
         names = list(self.columns)
-        with atomic_write(path, force=force) as f:
-            f.write(f"# camber kinematics: {self.analysis}, {self.axle} axle; {self.source}\n")
-            f.write(",".join(self.header(n) for n in names) + "\n")
-            data = np.column_stack([self.display(n)[0] for n in names])
-            for row in data:
-                f.write(",".join(f"{v:.10g}" for v in row) + "\n")
+        data = np.column_stack([self.display(n)[0] for n in names])
+        write_csv(path, [self.header(n) for n in names], ([f"{v:.10g}" for v in row] for row in data),
+                  comments=[f"camber kinematics: {self.analysis}, {self.axle} axle; {self.source}"], force=force)
         return path
 
 

@@ -44,17 +44,36 @@ def classic_names() -> list[str]:
 
 
 def read_tir_model(path: str | Path, *, combined: bool = True, limits: bool = False,
-                   mount: str | None = None):
-    """The symbolic Magic Formula model of a .tir file (version from FITTYP / PROPERTY_FILE_FORMAT)."""
+                   mount: str | None = None, strict: bool = False):
+    """The symbolic Magic Formula model of a .tir file (version from FITTYP / PROPERTY_FILE_FORMAT).
+
+    Parameters
+    ----------
+    path : str or Path
+        The .tir file (bundled ones by name).
+    combined, limits, mount : see :func:`tyre`.
+    strict : bool
+        Coefficients of the version that the model uses but the file lacks are an error (default:
+        a warning listing them).
+
+    Raises
+    ------
+    CamberError
+        A section every evaluation needs is missing or the file looks truncated (see
+        :mod:`camber.io.tir`, "Incomplete files"), or missing coefficients with ``strict``.
+    """
     from camber.io.tir import read_tir
 
     tir = read_tir(_resolve(path))
-    return magic_formula(tir.values_si(), tir.version, tyreside=tir.tyreside, combined=combined,
-                         limits=limits, mount=mount, name=Path(path).stem, where=str(path))
+    tir.check_sections()
+    model = magic_formula(tir.values_si(), tir.version, tyreside=tir.tyreside, combined=combined,
+                          limits=limits, mount=mount, name=Path(path).stem, where=str(path))
+    tir.check_coefficients(list(model.parameters), tir.version, strict=strict)
+    return model
 
 
 def tyre(source: str | Path, *, combined: bool = True, limits: bool = False, mount: str | None = None,
-         parameters=None) -> CompiledTyre:
+         parameters=None, strict: bool = False) -> CompiledTyre:
     """A compiled tyre model from a .tir file or a classic model name.
 
     Parameters
@@ -71,10 +90,19 @@ def tyre(source: str | Path, *, combined: bool = True, limits: bool = False, mou
         file's TYRESIDE).
     parameters : ParameterSet, optional
         Classic models: replaces the bundled parameter set.
+    strict : bool
+        Magic Formula: coefficients of the file's version that the model uses but the file lacks
+        are an error instead of a warning (a missing required section is always an error).
+
+    Notes
+    -----
+    ``forces`` warns (:class:`~camber.symbolic.errors.CamberWarning`) when loads are ``Fz <= 0``
+    (the tyre is off the ground and every force is zero; all-negative loads usually mean SAE axes)
+    and when ``|gamma| > 45 deg``.
     """
     s = str(source)
     if s.lower().endswith(".tir") or Path(s).is_file():
-        return compile_tyre(read_tir_model(s, combined=combined, limits=limits, mount=mount))
+        return compile_tyre(read_tir_model(s, combined=combined, limits=limits, mount=mount, strict=strict))
     names = classic_names()
     if s not in names:
         raise one_of("tyre model", s, names + ["<file>.tir"])

@@ -16,6 +16,7 @@ be saved, loaded and simulated without the symbolic model (see :mod:`.cache`).
 
 from __future__ import annotations
 
+import hashlib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -168,27 +169,111 @@ class CompiledModel:
         return np.concatenate([q, np.zeros(self.n_states - nq)])
 
     # --- persistence -----------------------------------------------------------------------------
-    def save(self, directory: str | Path) -> None:
-        """Write ``meta.json`` and one ``<function>.casadi`` file per Function into ``directory``."""
-        d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
-        for name, fn in self.functions.items():
-            fn.save(str(d / f"{name}.casadi"))
+    def signatures(self) -> dict:
+        """Name and input/output sparsity shapes of every Function.
+
+        Returns
+        -------
+        dict
+            ``{'rhs': {'name': 'rhs', 'inputs': [[nx, 1], [nu, 1], [np, 1]], 'outputs': [[nx, 1]]}, ...}``.
+        """
+        return {k: _signature(f) for k, f in self.functions.items()}
+
+    def expected_signatures(self) -> dict:
+        """The signatures the names, coordinates and outputs of this model imply (see :meth:`signatures`)."""
+        return _expected(len(self.state_names), len(self.input_names), len(self.parameter_names),
+                         len(self.output_names), self.n_coordinates)
+
+    def to_files(self) -> dict[str, bytes]:
+        """The model as files: ``meta.json`` (names, units, defaults, the sha256 and signature of
+        every Function) and one ``<function>.casadi`` (CasADi's text serialisation) per Function.
+
+        Returns
+        -------
+        dict of str to bytes
+        """
+        files = {f"{name}.casadi": fn.serialize().encode("ascii") for name, fn in self.functions.items()}
         meta = {"name": self.name, "state_names": self.state_names, "input_names": self.input_names,
                 "parameter_names": self.parameter_names, "output_names": self.output_names,
                 "n_coordinates": self.n_coordinates, "defaults": self.defaults.tolist(),
-                "units": self.units, "info": self.info, "parameter_units": self.parameter_units}
-        (d / "meta.json").write_text(json.dumps(meta, indent=1))
+                "units": self.units, "info": self.info, "parameter_units": self.parameter_units,
+                "functions": {name: dict(_signature(fn), sha256=hashlib.sha256(files[f"{name}.casadi"]).hexdigest())
+                              for name, fn in self.functions.items()}}
+        files["meta.json"] = json.dumps(meta, indent=1).encode("utf-8")
+        return files
 
     @classmethod
-    def load(cls, directory: str | Path) -> "CompiledModel":
-        """Read a model written by :meth:`save`."""
-        d = Path(directory)
-        meta = json.loads((d / "meta.json").read_text())
-        functions = {n: ca.Function.load(str(d / f"{n}.casadi")) for n in _FUNCTIONS}
+    def from_files(cls, files: Mapping[str, bytes], where: str = "compiled model") -> "CompiledModel":
+        """Rebuild a model from :meth:`to_files` output, verifying it first.
+
+        Every ``<function>.casadi`` must have the sha256 recorded in ``meta.json``, deserialise to a
+        Function of that name, and have the input/output shapes both recorded and implied by the
+        metadata (states, inputs, parameters, outputs, coordinates).  Nothing is deserialised
+        before its hash matches.
+
+        Raises
+        ------
+        CamberError
+            ``"<where>: function 'rhs' has outputs [[4, 1]], expected [[6, 1]]"`` and the like.
+        """
+        try:
+            meta = json.loads(files["meta.json"].decode("utf-8"))
+            recorded = meta["functions"]
+        except (KeyError, ValueError, UnicodeDecodeError) as exc:
+            raise CamberError(f"{where}: meta.json missing or unreadable ({exc})") from None
+        expected = _expected(len(meta["state_names"]), len(meta["input_names"]), len(meta["parameter_names"]),
+                             len(meta["output_names"]), int(meta["n_coordinates"]))
+        functions = {}
+        for name in _FUNCTIONS:
+            data = files.get(f"{name}.casadi")
+            if data is None or name not in recorded:
+                raise CamberError(f"{where}: function '{name}' missing")
+            if hashlib.sha256(data).hexdigest() != recorded[name].get("sha256"):
+                raise CamberError(f"{where}: function '{name}': content hash does not match meta.json")
+            fn = ca.Function.deserialize(data.decode("ascii"))
+            got = _signature(fn)
+            for label, want in (("recorded", {k: recorded[name].get(k) for k in got}), ("implied", expected[name])):
+                for part in ("name", "inputs", "outputs"):
+                    if got[part] != want[part]:
+                        raise CamberError(f"{where}: function '{name}' has {part} {got[part]}, expected "
+                                          f"{want[part]} ({label} by meta.json)")
+            functions[name] = fn
         return cls(meta["name"], meta["state_names"], meta["input_names"], meta["parameter_names"],
                    meta["output_names"], meta["n_coordinates"], np.array(meta["defaults"], float),
                    meta["units"], functions, meta.get("info", {}), meta.get("parameter_units", []))
+
+    def save(self, directory: str | Path) -> None:
+        """Write :meth:`to_files` into ``directory`` (``meta.json`` and ``<function>.casadi``)."""
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        for name, data in self.to_files().items():
+            (d / name).write_bytes(data)
+
+    @classmethod
+    def load(cls, directory: str | Path) -> "CompiledModel":
+        """Read a model written by :meth:`save`, verified as :meth:`from_files` does."""
+        d = Path(directory)
+        names = ["meta.json"] + [f"{n}.casadi" for n in _FUNCTIONS]
+        try:
+            files = {n: (d / n).read_bytes() for n in names}
+        except OSError as exc:
+            raise CamberError(f"{d}: cannot read compiled model: {exc}") from None
+        return cls.from_files(files, where=str(d))
+
+
+def _signature(fn: ca.Function) -> dict:
+    return {"name": fn.name(),
+            "inputs": [list(fn.sparsity_in(i).shape) for i in range(fn.n_in())],
+            "outputs": [list(fn.sparsity_out(i).shape) for i in range(fn.n_out())]}
+
+
+def _expected(nx: int, nu: int, npar: int, ny: int, nq: int) -> dict:
+    """Signatures of the functions of a model with these sizes (see :func:`compile_model`)."""
+    nv = nx - nq
+    ins = [[nx, 1], [nu, 1], [npar, 1]]
+    outs = {"rhs": [nx, 1], "jac_x": [nx, nx], "jac_u": [nx, nu], "outputs": [ny, 1],
+            "mass_matrix": [nv, nv], "forcing": [nv, 1], "contact_forcing": [nv, 1]}
+    return {k: {"name": k, "inputs": ins, "outputs": [v]} for k, v in outs.items()}
 
 
 def compile_model(model: Model, *, cse: bool = True) -> CompiledModel:

@@ -394,7 +394,7 @@ def _library(functions: list[ca.Function], flags: str = "-O2") -> Path:
     """Generate C for ``functions`` into one file and build it into a cached shared library."""
     import hashlib
 
-    from .cache import cache_dir
+    from .cache import _entry, cache_dir, load_verified, store_verified
 
     cc = find_compiler()
     with tempfile.TemporaryDirectory() as tmp:
@@ -403,21 +403,24 @@ def _library(functions: list[ca.Function], flags: str = "-O2") -> Path:
             cg.add(f)
         cg.generate(tmp + os.sep)
         code = (Path(tmp) / "camber_native.c").read_text()
-    key = hashlib.sha256((code + "|" + cc + "|" + flags).encode()).hexdigest()[:24]
-    folder = cache_dir() / "native"
-    folder.mkdir(parents=True, exist_ok=True)
-    lib = folder / f"camber_{key}.so"
-    if not lib.exists():
-        src = folder / f"camber_{key}.c"
-        src.write_text(code)
-        ccache = [shutil.which("ccache")] if shutil.which("ccache") else []
-        cmd = ccache + cc.split() + flags.split() + ["-fPIC", "-shared", "-o", str(lib) + ".tmp", str(src), "-lm"]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            last = proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else f"exit {proc.returncode}"
-            raise CamberError(f"compiling {src} with {cc} failed: {last}")
-        os.replace(str(lib) + ".tmp", lib)
-    return lib
+    key = hashlib.sha256((code + "|" + cc + "|" + flags).encode()).hexdigest()
+    # The library is a signed, hash-checked cache entry: a planted or swapped .so is reported,
+    # deleted and rebuilt, never loaded.
+    if load_verified("native", key) is None:
+        with tempfile.TemporaryDirectory() as tmp:
+            src = Path(tmp) / "camber_native.c"
+            src.write_text(code, encoding="utf-8")
+            out = Path(tmp) / "camber_native.so"
+            ccache = [shutil.which("ccache")] if shutil.which("ccache") else []
+            cmd = ccache + cc.split() + flags.split() + ["-fPIC", "-shared", "-o", str(out), str(src), "-lm"]
+            proc = subprocess.run(cmd, capture_output=True, text=True)
+            if proc.returncode != 0:
+                last = proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else f"exit {proc.returncode}"
+                raise CamberError(f"compiling generated C ({len(functions)} function(s)) with {cc} failed: {last}")
+            store_verified("native", key, {"camber_native.so": out.read_bytes(), "camber_native.c": code.encode()})
+        if load_verified("native", key) is None:
+            raise CamberError(f"cannot store the compiled library in the cache {cache_dir() / 'native'}")
+    return _entry("native", key) / "camber_native.so"
 
 
 def compile_function(f: ca.Function, flags: str = "-O2") -> ca.Function:

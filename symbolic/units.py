@@ -15,7 +15,10 @@ Rules
 * Everything after the single ``/`` is the denominator: ``"N*s/m*rad"`` is N·s/(m·rad).  More
   than one ``/`` is rejected as ambiguous.  ``"1/s"`` is allowed.
 * ``""``, ``"1"`` and ``"-"`` are dimensionless.
-* ``g`` is the *gram*; there is no standard-gravity unit.  ``lb`` is the pound-mass
+* ``ms`` is the *millisecond* (everywhere in camber: parameter files, CSV suffixes, .tir
+  [UNITS]); a speed in metres per second is ``m/s``.
+* ``g`` is the *gram*; there is no standard-gravity unit; ``kgf`` is the kilogram-force
+  (9.80665 N), ``tonne`` the metric ton (1000 kg), ``atm`` the standard atmosphere (101325 Pa).  ``lb`` is the pound-mass
   (0.45359237 kg), ``lbf`` the pound-force (0.45359237 kg x 9.80665 m/s^2 = 4.4482216152605 N).
 
 Dimensions are tracked over four base units: kg, m, s and **rad**.  Treating the radian as a base
@@ -44,7 +47,7 @@ from functools import lru_cache
 
 from camber.symbolic.errors import CamberError
 
-__all__ = ["to_si", "dimension", "conversion_factor", "known_units"]
+__all__ = ["to_si", "dimension", "conversion_factor", "known_units", "units_of", "QUANTITY_NAMES"]
 
 #: Dimension exponents over the base units (kg, m, s, rad).
 Dim = tuple[int, int, int, int]
@@ -83,6 +86,8 @@ _ATOMS: dict[str, tuple[float, Dim]] = {
     "lb": (0.45359237, _M),
     "lbm": (0.45359237, _M),
     "slug": (_LBF / _FT, _M),
+    "tonne": (1e3, _M),
+    "oz": (0.45359237 / 16.0, _M),
     # length
     "mm": (1e-3, _L),
     "cm": (1e-2, _L),
@@ -102,11 +107,18 @@ _ATOMS: dict[str, tuple[float, Dim]] = {
     "mph": (1609.344 / 3600.0, (0, 1, -1, 0)),
     # force
     "kN": (1e3, _FORCE),
+    "mN": (1e-3, _FORCE),
     "lbf": (_LBF, _FORCE),
+    "kip": (1e3 * _LBF, _FORCE),
+    "ozf": (_LBF / 16.0, _FORCE),
+    "kgf": (9.80665, _FORCE),
+    "dyn": (1e-5, _FORCE),
     # pressure
     "kPa": (1e3, (1, -1, -2, 0)),
     "MPa": (1e6, (1, -1, -2, 0)),
     "bar": (1e5, (1, -1, -2, 0)),
+    "mbar": (1e2, (1, -1, -2, 0)),
+    "atm": (101325.0, (1, -1, -2, 0)),
     "psi": (_LBF / _IN**2, (1, -1, -2, 0)),
     # power
     "kW": (1e3, (1, 2, -3, 0)),
@@ -220,6 +232,32 @@ def known_units() -> tuple[str, ...]:
         The atoms, in table order (SI first).
     """
     return tuple(_ATOMS)
+
+
+#: A word for the canonical SI units of common quantities, for messages ("a time", "a force").
+QUANTITY_NAMES: dict[str, str] = {
+    "": "dimensionless", "kg": "mass", "m": "length", "s": "time", "rad": "angle", "N": "force",
+    "N*m": "moment", "Pa": "pressure", "m/s": "speed", "m/s^2": "acceleration", "rad/s": "angular speed",
+    "Hz": "frequency", "W": "power", "N/m": "stiffness", "N*s/m": "damping", "1/m": "curvature",
+    "kg*m^2": "inertia", "N/rad": "cornering stiffness",
+}
+
+
+def units_of(si_unit: str) -> tuple[str, ...]:
+    """The unit atoms of one dimension, e.g. ``units_of("m")`` -> ``('m', 'mm', 'cm', 'km', 'in', 'ft', 'mi')``.
+
+    Parameters
+    ----------
+    si_unit : str
+        Any unit string of the dimension wanted (``"m"``, ``"N"``, ``"lbf"``).
+
+    Returns
+    -------
+    tuple of str
+        The atoms of :func:`known_units` with that dimension, in table order.
+    """
+    dim = _checked_parse(si_unit, "")[1]
+    return tuple(a for a, (_, d) in _ATOMS.items() if d == dim)
 
 
 def conversion_factor(unit: str, *, where: str = "") -> float:

@@ -25,7 +25,27 @@ encoding. The result: ``parse_tir(text).to_text() == text`` for every file the r
 
 Unknown sections and unknown keys are preserved and are never an error. If a key appears more than
 once among the parameter sections, the **last** occurrence is the value (as in MFeval's reader, which
-overwrites), and that is the line `TirFile.set` edits.
+overwrites), and that is the line `TirFile.set` edits; reading such a file gives a `CamberWarning`
+naming the lines of every occurrence.
+
+Incomplete files
+----------------
+The Magic Formula gives zero forces when its coefficients are zero, and a missing coefficient
+defaults to 0 (scaling factors to 1), so a truncated file would silently evaluate to Fx = Fy = Mz = 0.
+Building a model from a file (`camber.tyre`, `camber.tyres.read_tir_model`) therefore checks:
+
+* every section of `MF_REQUIRED_SECTIONS` ([MODEL], [DIMENSION], [VERTICAL],
+  [LONGITUDINAL_COEFFICIENTS], [LATERAL_COEFFICIENTS], [ALIGNING_COEFFICIENTS]) is present, else
+  an error (`TirFile.check_sections`). [OVERTURNING_COEFFICIENTS], [ROLLING_COEFFICIENTS],
+  [SCALING_COEFFICIENTS] and the others may be absent (published PAC2002 files omit them);
+* the coefficients (keys of the ``*_COEFFICIENTS`` sections) of the version that the model's
+  equations use, missing from the file, are listed in one warning, or an error with ``strict=True``
+  (`TirFile.check_coefficients`). Scaling factors (default 1) and, for MF 5.2, the 6.x keys RBX3
+  and RBY4 do not count;
+* a file whose last line is a key or table row with no line break after it may have been cut
+  mid-number (``FNOMIN = 67`` from ``FNOMIN = 6700``): if that last section lacks coefficients it is
+  an error ("looks truncated"), otherwise a warning. A truncated file nearly always also lacks the
+  sections after the cut, which is the error above.
 
 Numbers and strings
 -------------------
@@ -135,17 +155,20 @@ from __future__ import annotations
 import math
 import numbers
 import re
+import warnings
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from camber.codegen.files import atomic_write
-from camber.symbolic.errors import CamberError
+from camber.symbolic.errors import CamberError, CamberWarning
+from camber.symbolic.units import conversion_factor as _conversion_factor
+from camber.symbolic.units import dimension as _dimension_of
 
 __all__ = [
     "TirFile", "Section", "Line", "Table", "TirKeyError", "read_tir", "parse_tir",
     "STRING_KEYS", "KNOWN_SECTIONS", "KEY_DIMENSIONS", "UNIT_FACTORS", "REQUIRED_KEYS",
-    "key_section",
+    "key_section", "MF_REQUIRED_SECTIONS",
 ]
 
 
@@ -221,6 +244,15 @@ REQUIRED_KEYS: tuple[str | tuple[str, ...], ...] = (
 )
 
 
+#: Sections every Magic Formula evaluation needs: a file without one of them is an error (it is
+#: usually a truncated file, and its coefficients would silently be 0: Fx = Fy = Mz = 0).
+MF_REQUIRED_SECTIONS: tuple[str, ...] = ("MODEL", "DIMENSION", "VERTICAL", "LONGITUDINAL_COEFFICIENTS",
+                                         "LATERAL_COEFFICIENTS", "ALIGNING_COEFFICIENTS")
+
+#: Keys the shared equations read that a version does not have (their default 0 or 1 is neutral).
+_LATER_VERSION_KEYS: dict[str, frozenset[str]] = {"mf52": frozenset({"RBX3", "RBY4", "Q_RE0", "Q_V1"})}
+
+
 def key_section(key: str) -> str | None:
     """Return the section a known key belongs in (``'FNOMIN'`` -> ``'VERTICAL'``), else None."""
     key = key.upper()
@@ -260,40 +292,51 @@ KEY_DIMENSIONS: dict[str, dict[str, int]] = {
 
 _COLUMN_DIMENSIONS: dict[str, dict[str, int]] = {"pen": {_L: 1}, "fz": {_F: 1}}
 
-_LBF = 4.4482216152605
-_INCH = 0.0254
+def _names(names: str, unit: str) -> dict[str, str]:
+    return {n: unit for n in names.split()}
 
 
-def _names(names: str, factor: float) -> dict[str, float]:
-    return {n: factor for n in names.split()}
+#: The unit (a :mod:`camber.symbolic.units` string) of every accepted [UNITS] name, per dimension.
+_UNIT_NAMES: dict[str, dict[str, str]] = {
+    _L: {**_names("meter meters metre metres m", "m"),
+         **_names("millimeter millimeters millimetre millimetres mm", "mm"),
+         **_names("centimeter centimeters centimetre centimetres cm", "cm"),
+         **_names("kilometer kilometers kilometre kilometres km", "km"),
+         **_names("inch inches in", "in"), **_names("foot feet ft", "ft"),
+         **_names("mile miles", "mi")},
+    _F: {**_names("newton newtons n", "N"),
+         **_names("kilo_newton kilonewton kilonewtons kn", "kN"),
+         **_names("millinewton millinewtons milli_newton", "mN"),
+         **_names("pound_force lbf", "lbf"), **_names("kpound_force kip kips", "kip"),
+         **_names("kilogram_force kgf", "kgf"),
+         **_names("ounce_force ozf", "ozf"), **_names("dyne dynes", "dyn")},
+    _A: {**_names("radian radians rad", "rad"),
+         **_names("degree degrees deg", "deg")},
+    _M: {**_names("kg kilogram kilograms", "kg"), **_names("gram grams g", "g"),
+         **_names("tonne tonnes mega_gram", "tonne"),
+         **_names("pound_mass lbm", "lbm"), **_names("kpound_mass", "1000*lbm"),
+         **_names("ounce_mass", "oz"), **_names("slug slugs", "slug")},
+    _T: {**_names("second seconds sec s", "s"),
+         **_names("millisecond milliseconds ms", "ms"),
+         **_names("minute minutes min", "min"), **_names("hour hours h hr", "h")},
+    _P: {**_names("pascal pascals pa", "Pa"), **_names("kilopascal kpascal kpa", "kPa"),
+         **_names("megapascal mpa", "MPa"), **_names("bar", "bar"), **_names("mbar", "mbar"),
+         **_names("psi", "psi"), **_names("atm", "atm")},
+}
+_SI_OF = {_L: "m", _F: "N", _A: "rad", _M: "kg", _T: "s", _P: "Pa"}
 
 
-#: SI factor of every accepted unit name, per [UNITS] dimension (names lower case).
+def _si_factor(dim: str, unit: str) -> float:
+    if unit.startswith("1000*"):
+        return 1e3 * _si_factor(dim, unit[5:])
+    assert _dimension_of(unit) == _SI_OF[dim], (dim, unit)   # the table is checked on import
+    return _conversion_factor(unit)
+
+
+#: SI factor of every accepted unit name, per [UNITS] dimension (names lower case); the factors
+#: come from camber's one unit table, :mod:`camber.symbolic.units`.
 UNIT_FACTORS: dict[str, dict[str, float]] = {
-    _L: {**_names("meter meters metre metres m", 1.0),
-         **_names("millimeter millimeters millimetre millimetres mm", 1e-3),
-         **_names("centimeter centimeters centimetre centimetres cm", 1e-2),
-         **_names("kilometer kilometers kilometre kilometres km", 1e3),
-         **_names("inch inches in", _INCH), **_names("foot feet ft", 0.3048),
-         **_names("mile miles", 1609.344)},
-    _F: {**_names("newton newtons n", 1.0),
-         **_names("kilo_newton kilonewton kilonewtons kn", 1e3),
-         **_names("millinewton millinewtons milli_newton", 1e-3),
-         **_names("pound_force lbf", _LBF), **_names("kpound_force kip kips", 1e3 * _LBF),
-         **_names("kilogram_force kgf", 9.80665),
-         **_names("ounce_force ozf", _LBF / 16.0), **_names("dyne dynes", 1e-5)},
-    _A: {**_names("radian radians rad", 1.0),
-         **_names("degree degrees deg", math.pi / 180.0)},
-    _M: {**_names("kg kilogram kilograms", 1.0), **_names("gram grams g", 1e-3),
-         **_names("tonne tonnes mega_gram", 1e3),
-         **_names("pound_mass lbm", 0.45359237), **_names("kpound_mass", 453.59237),
-         **_names("ounce_mass", 0.45359237 / 16.0), **_names("slug slugs", _LBF / 0.3048)},
-    _T: {**_names("second seconds sec s", 1.0),
-         **_names("millisecond milliseconds ms", 1e-3),
-         **_names("minute minutes min", 60.0), **_names("hour hours h hr", 3600.0)},
-    _P: {**_names("pascal pascals pa", 1.0), **_names("kilopascal kpascal kpa", 1e3),
-         **_names("megapascal mpa", 1e6), **_names("bar", 1e5), **_names("mbar", 1e2),
-         **_names("psi", _LBF / _INCH ** 2), **_names("atm", 101325.0)},
+    dim: {name: _si_factor(dim, unit) for name, unit in names.items()} for dim, names in _UNIT_NAMES.items()
 }
 
 # one name per unit (the first listed), for error messages
@@ -860,6 +903,100 @@ class TirFile:
                                                f"{_val(ln)}", "TYRESIDE")
         return side
 
+    def duplicates(self) -> dict[str, list[int]]:
+        """Keys written more than once (outside [UNITS]) and the line of each occurrence.
+
+        Returns
+        -------
+        dict of str to list of int
+            ``{'PCY1': [52, 97]}``; the last line is the value used (as in MFeval).
+        """
+        seen: dict[str, list[int]] = {}
+        for sec in self.sections:
+            if sec.upper == "UNITS":
+                continue
+            for ln in sec.lines:
+                if ln.kind == "key":
+                    seen.setdefault(ln.key, []).append(ln.lineno)
+        return {k: v for k, v in seen.items() if len(v) > 1}
+
+    def check_sections(self, sections: Iterable[str] = MF_REQUIRED_SECTIONS) -> None:
+        """Raise if a section a Magic Formula evaluation needs is missing (a truncated file).
+
+        Parameters
+        ----------
+        sections : iterable of str
+            Section names (default :data:`MF_REQUIRED_SECTIONS`).
+
+        Raises
+        ------
+        CamberError
+            ``"<file>: missing section [LATERAL_COEFFICIENTS] (the file ends at line 57 in
+            [VERTICAL]: is it truncated?)"``.
+        """
+        missing = [s for s in sections if self.section(s) is None]
+        if not missing:
+            return
+        last = list(self.lines())[-1]
+        in_sec = f" in [{self.sections[-1].name}]" if self.sections else ""
+        raise CamberError(f"{self.name}: missing section{'s' if len(missing) > 1 else ''} "
+                          f"{', '.join(f'[{s}]' for s in missing)} (the file ends at line {last.lineno}{in_sec}: "
+                          "is it truncated?)")
+
+    def check_coefficients(self, used: Iterable[str], version: str, *, strict: bool = False) -> list[str]:
+        """Check that the file holds every coefficient of *version* that a model uses.
+
+        Rules (see the module docstring, "Incomplete files"):
+
+        * a coefficient (a key of a ``*_COEFFICIENTS`` section) the model's equations use (*used*)
+          that is missing from the file is listed in one warning (an error with ``strict``); the
+          scaling factors ``L*`` (default 1, neutral) and, for MF 5.2, the MF 6.x additions
+          ``RBX3 RBY4`` are not counted;
+        * a file whose last line is a key or table row without a line break after it may be cut
+          mid-number: an error if that last section lacks coefficients, else a warning.
+
+        Parameters
+        ----------
+        used : iterable of str
+            Keys the model's equations use (``TyreModel.parameters``).
+        version : {'mf52', 'mf61', 'mf62'}
+        strict : bool
+            Missing coefficients are an error instead of a warning.
+
+        Returns
+        -------
+        list of str
+            The warnings issued (also given to :func:`warnings.warn` as ``CamberWarning``).
+
+        Raises
+        ------
+        CamberError
+            Missing coefficients with ``strict``, or a truncated last section.
+        """
+        later = _LATER_VERSION_KEYS.get(version, frozenset())
+        missing = [k for k in used if k not in self and k not in later
+                   and (key_section(k) or "").endswith("_COEFFICIENTS")
+                   and key_section(k) != "SCALING_COEFFICIENTS"]
+        out = []
+        last = list(self.lines())[-1]
+        if not last.eol and last.kind in ("key", "table") and self.sections:
+            sec = self.sections[-1]
+            short = [k for k in missing if key_section(k) == sec.upper]
+            what = f"{self.name}:{last.lineno}: the file ends without a line break after {_show(last.raw.strip())}"
+            if short:
+                raise CamberError(f"{what} in [{sec.name}], and [{sec.name}] lacks {', '.join(short)}: "
+                                  "the file looks truncated")
+            out.append(f"{what}: if the file was cut short, that last value is wrong")
+        if missing:
+            text = (f"{self.name}: {len(missing)} coefficient{'s' if len(missing) > 1 else ''} of the "
+                    f"{version} model missing, taken as 0 (or its default): {', '.join(missing)}")
+            if strict:
+                raise CamberError(text + " (strict)")
+            out.append(text)
+        for t in out:
+            warnings.warn(CamberWarning(t), stacklevel=3)
+        return out
+
     def require(self, keys: Iterable[str | tuple[str, ...]] = REQUIRED_KEYS) -> None:
         """Check that the file has *keys* (by default those a Magic Formula evaluation needs).
 
@@ -1133,7 +1270,14 @@ def parse_tir(text: str, name: str = "<string>", *, path: Path | None = None,
                                                f"valid: {valid}", ln.key)
     if not sections:
         raise CamberError(f"{name}: no [SECTION] header; not a .tir file")
-    return TirFile(header, sections, name=name, path=path, encoding=encoding, bom=bom)
+    tf = TirFile(header, sections, name=name, path=path, encoding=encoding, bom=bom)
+    dups = tf.duplicates()
+    if dups:
+        listed = "; ".join(f"{k} at lines {', '.join(map(str, v))}" for k, v in list(dups.items())[:10])
+        more = f"; and {len(dups) - 10} more" if len(dups) > 10 else ""
+        warnings.warn(CamberWarning(f"{name}: key{'s' if len(dups) > 1 else ''} given more than once, the "
+                                    f"last one is used (as in MFeval): {listed}{more}"), stacklevel=3)
+    return tf
 
 
 def _add_to_table(sec: Section, ln: Line, name: str) -> None:

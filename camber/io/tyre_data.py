@@ -22,6 +22,7 @@ from __future__ import annotations
 import csv
 import math
 import re
+import warnings
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -29,10 +30,11 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from camber.codegen.files import atomic_write
-from camber.io.table import read_rows, read_table, split_unit
+from camber.codegen.files import write_csv
+from camber.io.table import ALIAS_SUFFIXES, _header, _read_lines, _table, read_table, split_unit
+from camber.codegen.tyre_inputs import warn_inputs
 from camber.ocp.fitting.data import CHANNELS, INPUTS, TyreData
-from camber.symbolic.errors import CamberError, one_of
+from camber.symbolic.errors import CamberError, CamberWarning, one_of
 from camber.symbolic.units import conversion_factor, dimension, known_units
 
 __all__ = ["read_tyre_data", "write_tyre_data", "accepted_suffixes", "Sweep", "SweepList", "split_sweeps",
@@ -44,7 +46,9 @@ REQUIRED = ("Fz", "kappa", "alpha")
 SI_UNIT = {"Fz": "N", "kappa": "", "alpha": "rad", "gamma": "rad", "vx": "m/s", "p": "Pa", "phit": "1/m",
            "Fx": "N", "Fy": "N", "Mx": "N*m", "My": "N*m", "Mz": "N*m"}
 #: suffixes :func:`camber.io.table.split_unit` knows besides the unit atoms
-_ALIAS_SUFFIXES = ("kmh", "kph", "mps", "Nm", "pct")
+_ALIAS_SUFFIXES = ALIAS_SUFFIXES
+_SAE_HINT = ("; most loads are negative: Fz is the load, positive in ISO-W/TYDEX, and data in SAE axes "
+             "(z down) have Fz < 0: negate it (and convert the other signs)")
 #: out-of-range rules of :func:`read_tyre_data`: (column, label, test that flags a bad value)
 _RANGES = (
     ("Fz", "Fz < 0", lambda v: v < 0.0),
@@ -97,13 +101,6 @@ def accepted_suffixes(name: str) -> list[str]:
     return out
 
 
-def _scan(path: Path) -> tuple[int, list[str], list[tuple[int, list[str]]]]:
-    """Header line number, headers and raw data rows (line number, cells) of a CSV file, the way
-    :func:`camber.io.table.read_table` sees them (``#`` lines skipped)."""
-    head, headers, rows = read_rows(path)
-    return head, [h.strip() for h in headers], rows
-
-
 def _check_headers(path: Path, head: int, headers: list[str]) -> dict[str, str]:
     """Map standard names to their headers; raise on a standard name with a unit suffix that is
     unknown or of the wrong kind (``alpha_degs``, ``Fz_deg``, ``Mz_lbf*ft``)."""
@@ -127,10 +124,10 @@ def _check_headers(path: Path, head: int, headers: list[str]) -> dict[str, str]:
     return found
 
 
-def _empty_columns(head: int, headers: list[str], rows: list[tuple[int, list[str]]]) -> list[str]:
+def _empty_columns(head: int, headers: list[str], numbered: list[tuple[int, str]]) -> list[str]:
     """Headers of the columns without a single finite number."""
     good = [False] * len(headers)
-    for _, row in rows:
+    for row in csv.reader([t for _, t in numbered[1:]]):
         for j, cell in enumerate(row[:len(headers)]):
             if not good[j]:
                 try:
@@ -201,7 +198,9 @@ def read_tyre_data(path: str | Path, *, channels: Iterable[str] | None = None) -
       (Fz < 0 at lines 5, 9; |alpha| > 90 deg at line 12)"``.
     """
     path = Path(path)
-    head, headers, rows = _scan(path)
+    numbered = _read_lines(path)           # the file is read and parsed once
+    head, headers = _header(path, numbered)
+    headers = [h.strip() for h in headers]
     found = _check_headers(path, head, headers)
     wanted = list(CHANNELS)
     if channels is not None:
@@ -214,14 +213,14 @@ def read_tyre_data(path: str | Path, *, channels: Iterable[str] | None = None) -
             raise CamberError(f"{path}:{head}: requested channel{'s' if len(absent) > 1 else ''} "
                               f"{', '.join(absent)} not found; found: {', '.join(headers)}")
     if any(r not in found for r in REQUIRED):
-        read_table(path, required=REQUIRED)  # raises table.py's "missing column ...; found: ..."
+        _table(path, numbered[:1], REQUIRED)  # raises table.py's "missing column ...; found: ..."
     present = [c for c in CHANNELS if c in found and c in wanted]
     if not present:
         raise CamberError(f"{path}: no measured channel ({', '.join(CHANNELS)}); found: {', '.join(headers)}")
     try:
-        table = read_table(path, required=REQUIRED, optional=INPUTS + CHANNELS)
+        table = _table(path, numbered, REQUIRED)
     except CamberError:
-        empty = _empty_columns(head, headers, rows)
+        empty = _empty_columns(head, headers, numbered)
         if empty:
             hint = "" if all(split_unit(e)[0] in found for e in empty) else "; every column must be numeric"
             raise CamberError(f"{path}:{head}: column{'s' if len(empty) > 1 else ''} "
@@ -236,6 +235,10 @@ def read_tyre_data(path: str | Path, *, channels: Iterable[str] | None = None) -
     outputs = {c: table[c].copy() for c in present}
     lines = np.asarray(table.lines)
 
+    zero = inputs["Fz"] == 0.0      # kept, but the model carries nothing there: say so
+    if zero.any():
+        notes += warn_inputs(inputs["Fz"][zero], where=str(path), lines=lines[zero])
+    sae = _SAE_HINT if (inputs["Fz"] < 0).sum() * 2 >= len(lines) else ""
     bad = np.zeros(len(lines), bool)
     reasons = []
     for name, label, test in _RANGES:
@@ -247,7 +250,10 @@ def read_tyre_data(path: str | Path, *, channels: Iterable[str] | None = None) -
     if bad.any():
         notes.append(f"{path}: left out {int(bad.sum())} row(s) out of range ({'; '.join(reasons)})")
         if bad.all():
-            raise CamberError(f"{path}: no usable rows ({int(bad.sum())} out of range: {'; '.join(reasons)})")
+            raise CamberError(f"{path}: no usable rows ({int(bad.sum())} out of range: {'; '.join(reasons)}){sae}")
+        if sae:
+            warnings.warn(CamberWarning(notes[-1] + sae), stacklevel=2)
+            notes[-1] += sae
         keep = ~bad
         inputs = {k: v[keep] for k, v in inputs.items()}
         outputs = {k: v[keep] for k, v in outputs.items()}
@@ -281,14 +287,10 @@ def write_tyre_data(path: str | Path, data: TyreData, force: bool = False) -> Pa
     path = Path(path)
     names = [k for k in INPUTS if k in data.inputs] + [c for c in CHANNELS if c in data.outputs]
     cols = [data.inputs[k] if k in data.inputs else data.outputs[k] for k in names]
-    with atomic_write(path, "w", force=force) as fh:
-        fh.write("# tyre data (camber.io.tyre_data): SI units, TNO ISO-W axes and signs\n")
-        for text in ([f"source: {data.source}"] if data.source else []) + [f"note: {n}" for n in data.notes]:
-            fh.write("# " + " ".join(str(text).split()) + "\n")
-        w = csv.writer(fh, lineterminator="\n")
-        w.writerow(names)
-        for row in zip(*cols):
-            w.writerow([repr(float(v)) for v in row])
+    comments = ["tyre data (camber.io.tyre_data): SI units, TNO ISO-W axes and signs"]
+    comments += ([f"source: {data.source}"] if data.source else []) + [f"note: {n}" for n in data.notes]
+    rows = np.column_stack([np.asarray(c, float) for c in cols]) if cols else np.zeros((0, 0))
+    write_csv(path, names, rows, comments=comments, force=force)
     return path
 
 

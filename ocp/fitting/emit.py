@@ -229,36 +229,29 @@ def load_staged(source: str) -> dict:
 
 def _compiled(source: str, key: str):
     """Python's code object of ``source`` (whose SHA-256 is ``key``): compiling 300-600 lines costs
-    10-30 ms, so it is stored as marshal data in ``$CAMBER_CACHE_DIR/residual/code-*.bin`` for this
-    Python version, led by the SHA-256 of the source and of the marshal data; an entry whose
-    digests do not match is recompiled and rewritten.  The cache is best effort (read-only or
-    missing directories just compile)."""
-    import hashlib
+    10-30 ms, so the marshal data are kept in the disk cache for this Python version as a signed,
+    hash-checked entry (:func:`camber.codegen.cache.store_verified`); an entry that fails the check
+    is deleted and the source recompiled, so planted byte code is never executed.  The cache is best
+    effort (a read-only or missing directory just compiles)."""
     import marshal
-    import os
     import sys
-    import tempfile
 
+    ident = f"{key}|{sys.implementation.cache_tag}"
     try:
-        from camber.codegen.cache import cache_dir
+        from camber.codegen.cache import load_verified
 
-        path = cache_dir() / "residual" / f"code-{key[:32]}-{sys.implementation.cache_tag}.bin"
-        blob = path.read_bytes() if path.exists() else b""
-        if len(blob) > 64 and blob[:32] == bytes.fromhex(key) and blob[32:64] == hashlib.sha256(blob[64:]).digest():
-            return marshal.loads(blob[64:])
-    except (OSError, ValueError, EOFError, TypeError, ImportError):
-        path = None
+        found = load_verified("residual-code", ident)
+        if found is not None and "code.bin" in found[0]:
+            return marshal.loads(found[0]["code.bin"])
+    except (OSError, ValueError, EOFError, TypeError):
+        pass
     code = compile(source, "<staged residual>", "exec")
-    if path is not None:
-        try:
-            data = marshal.dumps(code)
-            path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-            with os.fdopen(fd, "wb") as fh:
-                fh.write(bytes.fromhex(key) + hashlib.sha256(data).digest() + data)
-            os.replace(tmp, path)
-        except (OSError, ValueError):
-            pass
+    try:
+        from camber.codegen.cache import store_verified
+
+        store_verified("residual-code", ident, {"code.bin": marshal.dumps(code)})
+    except (OSError, ValueError):
+        pass
     return code
 
 

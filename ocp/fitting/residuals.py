@@ -19,9 +19,6 @@ executed (a mismatch is treated as a corrupt entry and rebuilt).
 from __future__ import annotations
 
 import hashlib
-import json
-import os
-import tempfile
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -62,40 +59,37 @@ def _source_digest() -> str:
     return h.hexdigest()
 
 
-def _entry(key: str, output: str, fitted: list) -> Path:
-    from camber.codegen.cache import cache_dir
-
-    digest = hashlib.sha256(f"{key}|{output}|{fitted}".encode()).hexdigest()[:32]
-    return cache_dir() / "residual" / f"{digest}.json"
+def _ident(key: str, output: str, fitted: list) -> str:
+    return f"{key}|{output}|{list(fitted)}"
 
 
-def _store(path: Path, payload: dict) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(payload, fh)
-    os.replace(tmp, path)
+def _store(key: str, output: str, fitted: list, source: str, fixed: list, folded: dict) -> None:
+    """Store generated residual code as a signed cache entry (:func:`camber.codegen.cache.store_verified`)."""
+    from camber.codegen.cache import store_verified
 
-
-def _digest(source: str) -> str:
-    return hashlib.sha256(source.encode()).hexdigest()
-
-
-def _entry_digest(source: str, fixed: list, folded: dict) -> str:
-    return _digest(source + "\n#fixed " + json.dumps(list(fixed)) + "\n#folded " + json.dumps(folded, sort_keys=True))
-
-
-def _read_entry(path: Path) -> tuple[str, list, dict] | None:
-    """(staged source, names of its fixed inputs, {name: value} of the values built in as
-    constants) of a cache entry if its SHA-256 matches, else None."""
     try:
-        payload = json.loads(path.read_text())
-        source, fixed, folded = payload["staged"], payload["fixed"], payload["folded"]
-        if (isinstance(source, str) and isinstance(fixed, list) and all(isinstance(k, str) for k in fixed)
-                and isinstance(folded, dict) and payload.get("sha256") == _entry_digest(source, fixed, folded)):
-            return source, fixed, folded
-    except (OSError, ValueError, KeyError, TypeError):
+        store_verified("residual", _ident(key, output, fitted), {"staged.py": source.encode("utf-8")},
+                       info={"fixed": list(fixed), "folded": dict(folded)})
+    except OSError:   # best effort: a read-only cache just rebuilds next time
         pass
+
+
+def _read_entry(key: str, output: str, fitted: list) -> tuple[str, list, dict] | None:
+    """(staged source, names of its fixed inputs, {name: value} of the values built in as
+    constants) of a verified cache entry (signed manifest, content hashes), else None.  An entry
+    that fails verification is reported, deleted and rebuilt: its code is never executed."""
+    from camber.codegen.cache import load_verified
+
+    found = load_verified("residual", _ident(key, output, fitted))
+    if found is None:
+        return None
+    files, info = found
+    try:
+        source, fixed, folded = files["staged.py"].decode("utf-8"), info["fixed"], info["folded"]
+    except (KeyError, UnicodeDecodeError, TypeError):
+        return None
+    if isinstance(fixed, list) and all(isinstance(k, str) for k in fixed) and isinstance(folded, dict):
+        return source, fixed, folded
     return None
 
 
@@ -120,8 +114,7 @@ def in_cache(cache_key: str | None, output: str, fitted: Sequence[str]) -> bool:
     this key, output and fitted list."""
     if cache_key is None:
         return False
-    path = _entry(cache_key, output, list(fitted))
-    return path.exists() and _read_entry(path) is not None
+    return _read_entry(cache_key, output, list(fitted)) is not None
 
 
 CHUNK = 8192   # points per NumPy evaluation (measured on 5*10^4 points: 8192 about 13 % faster than 4096)
@@ -158,8 +151,7 @@ class ModelResidual:
         self.fixed_names: list[str] = []
         self._folded: dict = {}      # fixed coefficients built in as constants (0 or 1)
         if self.cache_key is not None:
-            entry = _entry(self.cache_key, self.output, self.fitted)
-            found = _read_entry(entry) if entry.exists() else None
+            found = _read_entry(self.cache_key, self.output, self.fitted)
             # the code fits these values: the fixed inputs are given, the built-in constants equal
             if found is not None and all(k in self.values and not is_folded(self.values[k]) for k in found[1]) \
                     and all(k in self.values and float(self.values[k]) == v for k, v in found[2].items()):
@@ -173,9 +165,7 @@ class ModelResidual:
                     pass
         self._build()
         if self.cache_key is not None:
-            _store(_entry(self.cache_key, self.output, self.fitted),
-                   {"staged": self._source, "fixed": self.fixed_names, "folded": self._folded,
-                    "sha256": _entry_digest(self._source, self.fixed_names, self._folded)})
+            _store(self.cache_key, self.output, self.fitted, self._source, self.fixed_names, self._folded)
 
     @property
     def function(self) -> ca.Function:

@@ -62,7 +62,7 @@ from typing import Any, Mapping
 
 from camber.symbolic.errors import CamberError, one_of
 from camber.symbolic.kinematics.topology import OPTIONAL_POINTS, SUSPENSION_TYPES, SuspensionType
-from camber.symbolic.units import dimension, to_si
+from camber.symbolic.units import dimension, to_si, units_of
 
 __all__ = ["CornerGeometry", "AxleGeometry", "VehicleGeometry", "load_geometry", "geometry_from_dict",
            "WHEELS"]
@@ -246,13 +246,13 @@ def load_geometry(path: str | Path) -> VehicleGeometry:
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise CamberError(f"{path.name}: invalid TOML: {exc}") from None
+        raise CamberError(f"{path}: invalid TOML: {exc}") from None
     return geometry_from_dict(data, name=path.stem, path=path)
 
 
 def geometry_from_dict(data: Mapping[str, Any], name: str = "geometry", path: Path | None = None) -> VehicleGeometry:
     """Build a :class:`VehicleGeometry` from the parsed TOML table ``data`` (see :func:`load_geometry`)."""
-    label = path.name if path else name
+    label = str(path) if path else name      # the path as given, so the user finds the file
     _check_keys(data, _TOP, label, "top-level table")
     meta = _table(data, "geometry", label, required=True)
     _check_keys(meta, _GEOMETRY_KEYS, label, "key in [geometry]")
@@ -263,8 +263,13 @@ def geometry_from_dict(data: Mapping[str, Any], name: str = "geometry", path: Pa
     where = f"{label}: [geometry] length_unit"
     if not isinstance(unit, str):
         raise CamberError(f"{where} must be a string such as \"mm\"")
-    if dimension(unit, where=where) != "m":
-        raise CamberError(f"{where} '{unit}' is not a length unit")
+    lengths = ", ".join(units_of("m"))
+    try:
+        unit_dim = dimension(unit)
+    except CamberError:
+        raise CamberError(f"{where}: unknown length unit '{unit}'; valid: {lengths}") from None
+    if unit_dim != "m":
+        raise CamberError(f"{where} '{unit}' is not a length unit; valid: {lengths}")
     scale = to_si(1.0, unit, where=where)[0]
 
     vehicle = _table(data, "vehicle", label)
@@ -294,7 +299,8 @@ def geometry_from_dict(data: Mapping[str, Any], name: str = "geometry", path: Pa
                               f"got {xr:g} m and {xf:g} m")
     return VehicleGeometry(name=str(meta.get("name", name)), source=source.strip(), path=path, cg=cg,
                            brake_front_fraction=fractions["brake_front_fraction"],
-                           drive_front_fraction=fractions["drive_front_fraction"], axles=axles, origin=label)
+                           drive_front_fraction=fractions["drive_front_fraction"], axles=axles,
+                           origin=path.name if path else name)   # display name; load errors name the path
 
 
 def _axle(table: Any, axle: str, scale: float, label: str) -> AxleGeometry:

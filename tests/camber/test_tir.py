@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from camber.io.tir import (KEY_DIMENSIONS, KNOWN_SECTIONS, TirKeyError, key_section, parse_tir,
                            read_tir)
-from camber.symbolic.errors import CamberError
+from camber.symbolic.errors import CamberError, CamberWarning
 
 TIRES = Path(__file__).resolve().parents[2] / "camber" / "data" / "tires"
 
@@ -689,3 +689,91 @@ def test_fuzz_valid_files_round_trip(case, data):
 
 def test_dimension_table_keys_are_known():
     assert all(key_section(k) for k in KEY_DIMENSIONS)
+
+
+# ------------------------------------------------------------------------------------------
+# incomplete files: truncation, missing coefficients, duplicated keys
+# ------------------------------------------------------------------------------------------
+
+def _model(text: str, tmp_path: Path, name: str = "cut.tir", **kw):
+    from camber.tyres import read_tir_model
+
+    f = tmp_path / name
+    f.write_bytes(text.encode("utf-8"))
+    return read_tir_model(f, combined=False, **kw), f
+
+
+def _cut(text: str, marker: str, extra: int = 0) -> str:
+    i = text.index(marker)
+    return text[:i + extra]
+
+
+@pytest.mark.parametrize("where, missing", [
+    ("before_lateral", "[LATERAL_COEFFICIENTS], [ALIGNING_COEFFICIENTS]"),
+    ("inside_lateral", "[ALIGNING_COEFFICIENTS]"),
+    ("fnomin_67", "[LONGITUDINAL_COEFFICIENTS], [LATERAL_COEFFICIENTS], [ALIGNING_COEFFICIENTS]"),
+])
+def test_truncated_file_is_an_error_not_zero_forces(tmp_path, where, missing):
+    text = TEXTS["mf61_example.tir"]
+    if where == "before_lateral":
+        cut = _cut(text, "[LATERAL_COEFFICIENTS]")
+    elif where == "inside_lateral":
+        cut = _cut(text, "PDY2")                          # ends inside [LATERAL_COEFFICIENTS]
+    else:
+        m = re.search(r"FNOMIN\s*=\s*", text)
+        cut = text[:m.end()] + "67"                       # FNOMIN = 67 (was 6752), no line break
+    with pytest.raises(CamberError) as e:
+        _model(cut, tmp_path)
+    msg = str(e.value)
+    assert "cut.tir: missing section" in msg and missing in msg and "truncated" in msg and "\n" not in msg
+
+
+def test_file_cut_mid_number_in_its_last_section_is_an_error(tmp_path):
+    text = TEXTS["mf52_example.tir"]                      # [ALIGNING_COEFFICIENTS] is the last section
+    m = re.search(r"QBZ2\s*=\s*-?\d", text)
+    with pytest.raises(CamberError) as e:
+        _model(text[:m.end()], tmp_path)
+    msg = str(e.value)
+    assert re.search(r"cut\.tir:\d+: the file ends without a line break", msg)
+    assert "[ALIGNING_COEFFICIENTS] lacks" in msg and "QBZ3" in msg and "truncated" in msg
+
+
+def test_complete_file_without_final_line_break_only_warns(tmp_path):
+    text = TEXTS["mf61_example.tir"].rstrip("\r\n")
+    last = text.splitlines()[-1]
+    with pytest.warns(CamberWarning, match="ends without a line break"):
+        model, _ = _model(text, tmp_path)
+    assert model.parameters["FNOMIN"].value == read_tir(TIRES / "mf61_example.tir")["FNOMIN"] and "=" in last
+
+
+def test_missing_coefficients_are_listed_and_strict_makes_them_an_error(tmp_path):
+    text = "".join(l for l in lines_of(TEXTS["mf61_example.tir"])
+                   if not re.match(r"\s*(PCY1|PKY1)\s*=", l))
+    with pytest.warns(CamberWarning) as record:
+        model, f = _model(text, tmp_path)
+    msgs = [str(w.message) for w in record if "coefficient" in str(w.message)]
+    assert len(msgs) == 1 and "2 coefficients of the mf61 model missing" in msgs[0]
+    assert "PCY1" in msgs[0] and "PKY1" in msgs[0] and str(f) in msgs[0]
+    assert model.parameters["PCY1"].value == 0.0          # what the warning says
+    with pytest.raises(CamberError, match=r"PCY1, PKY1 \(strict\)"):
+        _model(text, tmp_path, strict=True)
+
+
+def test_complete_bundled_file_gives_no_warning(tmp_path):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        _model(TEXTS["mf61_example.tir"], tmp_path)
+
+
+def test_duplicated_key_warns_with_both_lines_and_the_last_wins():
+    text = TEXTS["mf61_example.tir"]
+    lines = lines_of(text)
+    i = next(k for k, l in enumerate(lines) if re.match(r"PCY1\s*=", l))
+    lines.insert(i + 3, "PCY1                      = 1.5 $ again\r\n")
+    with pytest.warns(CamberWarning) as record:
+        tf = parse_tir("".join(lines), "dup.tir")
+    (msg,) = [str(w.message) for w in record]
+    assert f"dup.tir: key given more than once, the last one is used (as in MFeval): PCY1 at lines {i + 1}, {i + 4}" == msg
+    assert tf["PCY1"] == 1.5 and tf.duplicates() == {"PCY1": [i + 1, i + 4]}

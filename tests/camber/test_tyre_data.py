@@ -54,8 +54,8 @@ def test_unit_suffixes_are_converted_to_si(tmp_path):
 
 
 def test_accepted_suffixes_are_documented_ones():
-    assert accepted_suffixes("Fz") == ["N", "kN", "lbf"]
-    assert set(accepted_suffixes("vx")) >= {"mph", "kmh", "ms"}
+    assert set(accepted_suffixes("Fz")) >= {"N", "kN", "lbf", "kgf"} and "min" not in accepted_suffixes("Fz")
+    assert set(accepted_suffixes("vx")) >= {"mph", "kmh", "mps"} and "ms" not in accepted_suffixes("vx")
     assert accepted_suffixes("Mz") == ["J", "Nm"] and accepted_suffixes("phit") == []
 
 
@@ -286,3 +286,52 @@ def test_bundled_maalej_files_match_their_readme():
     for name in ("fx_vs_slip.csv", "fy_vs_slip.csv"):
         digest = hashlib.sha256((DATA / name).read_bytes()).hexdigest()
         assert f"`{name}`" in readme and digest in readme, name
+
+
+# --- loads off the ground (Fz <= 0), implausible camber -------------------------------------------
+def test_forces_warn_when_every_load_is_negative(mf61):
+    from camber.symbolic.errors import CamberWarning
+
+    fz = -np.array([3000.0, 4000.0, 5000.0])                  # SAE axes: z down, load negative
+    with pytest.warns(CamberWarning) as record:
+        out = mf61.forces(fz, 0.0, np.radians(3.0))
+    (msg,) = [str(w.message) for w in record]
+    assert "3 of 3 rows have Fz <= 0 (off the ground)" in msg and "SAE" in msg and "negate" in msg
+    assert np.all(out["Fy"] == 0) and np.all(out["Fx"] == 0)   # what the warning explains
+    with pytest.warns(CamberWarning, match="1 of 2 rows has Fz <= 0"):
+        both = mf61.forces(np.array([0.0, 4000.0]), 0.0, np.radians(3.0))
+    assert both["Fy"][0] == 0 and abs(both["Fy"][1]) > 1000
+
+
+def test_forces_warn_on_camber_beyond_45_deg(mf61):
+    from camber.symbolic.errors import CamberWarning
+
+    with pytest.warns(CamberWarning, match=r"1 point has \|gamma\| > 45 deg \(up to 95 deg\)"):
+        mf61.forces(4000.0, 0.0, 0.0, np.radians(95.0))
+
+
+def test_tire_eval_says_how_many_rows_are_off_the_ground(tmp_path, capsys):
+    from camber.cli import main
+
+    grid = write(tmp_path, "Fz,kappa,alpha_deg,gamma_deg\n-4000,0,2,0\n-4000,0.05,2,1\n-6000,0,-4,95\n",
+                 name="grid.csv")
+    code = main(["tire", "eval", "mf61_example.tir", "--input", str(grid), "--output", str(tmp_path / "o.csv")])
+    err = capsys.readouterr().err
+    assert code == 0
+    assert f"{grid}: 3 of 3 rows have Fz <= 0 (off the ground) (lines 2, 3, 4)" in err and "SAE" in err
+    assert f"{grid}: 1 point has |gamma| > 45 deg (line 4)" in err
+    assert err.count("Fz <= 0") == 1                          # said once, with the file, not per call
+
+
+def test_tyre_data_reader_notes_zero_loads_and_sae_signs(tmp_path):
+    from camber.symbolic.errors import CamberWarning
+
+    with pytest.warns(CamberWarning, match=r"data\.csv: 1 of 1 rows? ha[sv]e? Fz <= 0|data\.csv: 1 row has Fz <= 0"):
+        d = read_tyre_data(write(tmp_path, "Fz,kappa,alpha,Fy\n0,0,0.05,-10\n4000,0,0.05,-900\n"))
+    assert list(d.lines) == [2, 3] and any("Fz <= 0" in n and "line 2" in n for n in d.notes)
+    text = "Fz,kappa,alpha,Fy\n" + "-4000,0,0.05,900\n" * 3 + "4000,0,0.05,-900\n"
+    with pytest.warns(CamberWarning, match="SAE"):
+        d = read_tyre_data(write(tmp_path, text, name="sae.csv"))
+    assert list(d.lines) == [5] and "negate it" in d.notes[-1]
+    with pytest.raises(CamberError, match=r"no usable rows \(3 out of range: Fz < 0 at lines 2, 3, 4\).*SAE"):
+        read_tyre_data(write(tmp_path, "Fz,kappa,alpha,Fy\n" + "-4000,0,0.05,900\n" * 3, name="all.csv"))

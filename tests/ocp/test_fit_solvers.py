@@ -9,6 +9,7 @@ camber's full model, 1 % noise; the start perturbs ten coefficients by 10-25 %. 
 
 from __future__ import annotations
 
+import hashlib
 import json
 import re
 
@@ -21,7 +22,8 @@ from camber.ocp.fitting import TyreData, fit_tyre
 from camber.ocp.fitting.emit import StagedResidual, load_staged, staged_source
 from camber.ocp.fitting.fit import solve_least_squares
 from camber.ocp.fitting.least_squares import IterationPrinter, levenberg_marquardt
-from camber.ocp.fitting.residuals import ModelResidual, _entry
+from camber.codegen import cache
+from camber.ocp.fitting.residuals import ModelResidual, _ident
 from camber.symbolic.errors import CamberError
 from camber.symbolic.tyres import magic_formula
 from camber.tyres import _resolve, tyre
@@ -103,7 +105,7 @@ def test_staged_code_splits_data_coefficient_and_jacobian_work(lm_fit, start, la
     np.testing.assert_array_equal(J, J2)
 
 
-def test_cache_entry_with_a_wrong_sha256_is_rebuilt(tmp_path, monkeypatch, lm_fit, start, lateral):
+def test_planted_or_edited_residual_code_is_never_executed(tmp_path, monkeypatch, lm_fit, start, lateral):
     monkeypatch.setenv("CAMBER_CACHE_DIR", str(tmp_path))
     st = lm_fit.stage("fy0")
     values = dict(lm_fit.values)
@@ -116,15 +118,21 @@ def test_cache_entry_with_a_wrong_sha256_is_rebuilt(tmp_path, monkeypatch, lm_fi
     again = ModelResidual(model, "Fy0", st.fitted, values, cache_key="k1")
     assert again.cache_hit
     np.testing.assert_array_equal(again.evaluate(U, theta, jacobian=False), y_ref)
-    # tamper with the code but not its digest: refused, rebuilt, and the result is still right
-    path = _entry("k1", "Fy0", list(st.fitted))
-    payload = json.loads(path.read_text())
-    payload["staged"] = payload["staged"].replace("def value(D, U, S):", "def value(D, U, S):\n    raise SystemExit")
-    path.write_text(json.dumps(payload))
-    third = ModelResidual(model, "Fy0", st.fitted, values, cache_key="k1")
-    assert not third.cache_hit
+    # tamper with the code, even with its sha256 in the manifest recomputed: the manifest's signature
+    # no longer matches, so the code is refused (never run), rebuilt, and the result is still right
+    marker = tmp_path / "executed"
+    entry = cache._entry("residual", _ident("k1", "Fy0", list(st.fitted)))
+    code = (entry / "staged.py").read_text()
+    (entry / "staged.py").write_text(code.replace(
+        "def value(D, U, S):", f"open({str(marker)!r}, 'w').close()\ndef value(D, U, S):\n    raise SystemExit"))
+    manifest = json.loads((entry / "entry.json").read_text())
+    manifest["files"]["staged.py"] = hashlib.sha256((entry / "staged.py").read_bytes()).hexdigest()
+    (entry / "entry.json").write_text(json.dumps(manifest))
+    with pytest.warns(Warning, match="signature"):
+        third = ModelResidual(model, "Fy0", st.fitted, values, cache_key="k1")
+    assert not third.cache_hit and not marker.exists()
     np.testing.assert_array_equal(third.evaluate(U, theta, jacobian=False), y_ref)
-    assert json.loads(path.read_text())["staged"] == json.loads(json.dumps(first._source))
+    assert (entry / "staged.py").read_text() == first._source
 
 
 # ------------------------------------------------------------------------------------------
@@ -479,20 +487,23 @@ def test_compiled_staged_code_is_cached_and_checked(tmp_path, monkeypatch, lm_fi
     src = res._source + "\n# test copy\n"            # a source this process has not loaded
     monkeypatch.setattr(emit, "_LOADED", {})
     y_ref = StagedResidual(load_staged(src), U, fixed=res.fixed_values).value(x0)
-    import hashlib
+    import sys
 
-    (path,) = (tmp_path / "residual").glob(f"code-{hashlib.sha256(src.encode()).hexdigest()[:32]}-*.bin")
+    entry = cache._entry("residual-code", f"{hashlib.sha256(src.encode()).hexdigest()}|{sys.implementation.cache_tag}")
+    path = entry / "code.bin"
+    assert path.exists()
     # a fresh load uses the stored code object: no compile
     monkeypatch.setattr(emit, "_LOADED", {})
     monkeypatch.setattr(emit, "compile", lambda *a, **k: pytest.fail("compiled again"), raising=False)
     np.testing.assert_array_equal(StagedResidual(load_staged(src), U, fixed=res.fixed_values).value(x0), y_ref)
     monkeypatch.delattr(emit, "compile")
-    # damaged marshal data (digest no longer matches): compiled again and rewritten, same result
+    # damaged marshal data (hash no longer matches): refused, compiled again and rewritten, same result
     blob = bytearray(path.read_bytes())
     blob[-5] ^= 0xFF
     path.write_bytes(bytes(blob))
     monkeypatch.setattr(emit, "_LOADED", {})
-    np.testing.assert_array_equal(StagedResidual(load_staged(src), U, fixed=res.fixed_values).value(x0), y_ref)
+    with pytest.warns(Warning, match="hash"):
+        np.testing.assert_array_equal(StagedResidual(load_staged(src), U, fixed=res.fixed_values).value(x0), y_ref)
     assert path.read_bytes() != bytes(blob)
 
 

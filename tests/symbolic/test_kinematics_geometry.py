@@ -89,7 +89,7 @@ def load_error(tmp_path, data) -> str:
         load_geometry(path)
     msg = str(info.value)
     assert "\n" not in msg, msg
-    assert msg.startswith(FILE + ":"), msg
+    assert msg.startswith(str(path) + ":"), msg          # the path as given, not its basename
     return msg
 
 
