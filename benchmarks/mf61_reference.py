@@ -4,7 +4,9 @@ This is the baseline of ``bench_tire.py`` and an independent second implementati
 tests compare camber's generated code against.  It is written directly from Pacejka (2012),
 Appendix 3, with the same documented choices as ``camber.symbolic.tyres.magic_formula`` (A_mu =
 1, signed epsilons, alpha* = alpha, Mz with zero-camber Fy, TNO Mx/My forms, low-speed
-factors, no turn slip).  ``xp`` is the array namespace: ``numpy`` for arrays, ``math`` for
+factors, the MF-Tyre combined-slip Mz forms of NOTES 12-14 (A54/A55 equivalent angles, s with
+FNOMIN, t with LFZO), no turn slip).  ``benchmarks/mf_reference.py`` is the complete second
+implementation (MF 5.2, 6.1, 6.2, every output, limits, turn slip) the tests use.  ``xp`` is the array namespace: ``numpy`` for arrays, ``math`` for
 plain-Python scalars.
 """
 
@@ -80,7 +82,7 @@ def mf61(c: dict, Fz, kappa, alpha, gamma, vx, p, xp=ARRAY):
         Fy0 = mf(By, Cy, Dy, Ey, ay) + SVy
         # combined-slip weighting of this Fy0
         DVyk = Dy * (c["RVY1"] + c["RVY2"] * dfz + c["RVY3"] * g) * xp.cos(xp.atan(c["RVY4"] * alpha))
-        SVyk = DVyk * xp.sin(c["RVY5"] * xp.atan(c["RVY6"] * kappa)) * c["LVYKA"]
+        SVyk = DVyk * xp.sin(c["RVY5"] * xp.atan(c["RVY6"] * kappa)) * c["LVYKA"] * low
         SHyk = c["RHY1"] + c["RHY2"] * dfz
         Eyk = c["REY1"] + c["REY2"] * dfz
         Cyk = c["RCY1"]
@@ -98,7 +100,7 @@ def mf61(c: dict, Fz, kappa, alpha, gamma, vx, p, xp=ARRAY):
     Gx = lambda v: xp.cos(Cxa * xp.atan(Bxa * v - Exa * (Bxa * v - xp.atan(Bxa * v))))
     Fx = Gx(alpha + SHxa) / Gx(SHxa) * Fx0
     Fy = y["Gyk"] * y["Fy0"] + y["SVyk"]
-    Fy_prime = y0["Gyk"] * y0["Fy0"]
+    Fy_prime = y["Gyk"] * y0["Fy0"]          # Gyk at the actual camber (NOTE 4)
 
     # --- Mz ---
     SHt = c["QHZ1"] + c["QHZ2"] * dfz + (c["QHZ3"] + c["QHZ4"] * dfz) * gamma
@@ -114,10 +116,10 @@ def mf61(c: dict, Fz, kappa, alpha, gamma, vx, p, xp=ARRAY):
                      + ((c["QDZ8"] + c["QDZ9"] * dfz) * (1 + c["PPZ2"] * dpi) + (c["QDZ10"] + c["QDZ11"] * dfz) * xp.abs(gamma))
                      * gamma * c["LKZC"]) * LMUY * xp.sign(vx) * xp.cos(alpha)) * low
     r2 = (Kxk / y["Kyap"]) ** 2 * kappa**2
-    at_eq = xp.sqrt(alphat**2 + r2) * xp.sign(alphat)
-    ar_eq = xp.sqrt(alphar**2 + r2) * xp.sign(alphar)
-    t = Dt * xp.cos(Ct * xp.atan(Bt * at_eq - Et * (Bt * at_eq - xp.atan(Bt * at_eq)))) * cos_ap
-    s = R0 * (c["SSZ1"] + c["SSZ2"] * (Fy / Fz0p) + (c["SSZ3"] + c["SSZ4"] * dfz) * gamma) * c["LS"]
+    at_eq = xp.atan(xp.sqrt(xp.tan(alphat)**2 + r2)) * xp.sign(alphat)      # (A55)
+    ar_eq = xp.atan(xp.sqrt(xp.tan(alphar)**2 + r2)) * xp.sign(alphar)      # (A54)
+    t = Dt * xp.cos(Ct * xp.atan(Bt * at_eq - Et * (Bt * at_eq - xp.atan(Bt * at_eq)))) * cos_ap * c["LFZO"] * low
+    s = R0 * (c["SSZ1"] + c["SSZ2"] * (Fy / Fz0) + (c["SSZ3"] + c["SSZ4"] * dfz) * gamma) * c["LS"]   # (A56)
     Mzr = Dr * xp.cos(xp.atan(Br * ar_eq))
     Mz = -t * Fy_prime + Mzr + s * Fx
 

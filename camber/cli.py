@@ -6,7 +6,7 @@
     camber simulate MODEL --maneuver NAME [--speed M_S] [--duration S] [--params FILE]
                     [--set NAME=VALUE ...] [--method M] [--integrator I] [--dt S] [--output-every N]
                     --out DIR [--force]
-    camber tire eval FILE.tir --input GRID.csv --output OUT.csv [--pure] [--limits] [--mount SIDE] [--force]
+    camber tire eval FILE.tir --input GRID.csv --output OUT.csv [--pure] [--limits] [--mount SIDE] [--turn-slip] [--force]
     camber tire plot FILE.tir --out DIR [--pure] [--limits] [--mount SIDE] [--force]
     camber fit DATA.csv --model MODEL [--mode MODE] [--start START.tir] --out FITTED.tir [--report DIR] [--force]
     camber export MODEL --out DIR [--tire FILE.tir] [--bake-parameters] [--force]
@@ -229,8 +229,12 @@ def cmd_tire_eval(args) -> int:
     from camber.tyres import tyre
 
     check_writable(args.output, args.force)
-    t = tyre(args.file, combined=not args.pure, limits=args.limits, mount=args.mount)
+    turn_slip = getattr(args, "turn_slip", False)
+    t = tyre(args.file, combined=not args.pure, limits=args.limits, mount=args.mount, turn_slip=turn_slip)
     grid = read_table(args.input, required=("Fz", "kappa", "alpha"), optional=("gamma", "vx", "p", "phit"))
+    if "phit" in grid and not turn_slip and np.any(grid["phit"] != 0):
+        raise CamberError(f"{args.input}: column 'phit' has non-zero turn slip but the tyre is built "
+                          f"without it; add --turn-slip (Magic Formula 6.1/6.2)")
     if grid.dropped:
         print(grid.report(), file=sys.stderr)
     n = len(grid)
@@ -538,6 +542,8 @@ def build_parser() -> argparse.ArgumentParser:
             t.add_argument("--input", required=True,
                            help="CSV grid: Fz, kappa, alpha, [gamma, vx, p] (SI, or unit suffixes e.g. alpha_deg)")
             t.add_argument("--output", required=True, help="CSV to write: the inputs and Fx, Fy, Mx, My, Mz")
+            t.add_argument("--turn-slip", action="store_true",
+                           help="MF 6.1/6.2 steady-state turn slip; the grid's phit column [1/m] is used")
         else:
             t.add_argument("--out", required=True, help="output directory")
         t.add_argument("--pure", action="store_true", help="pure slip instead of combined")

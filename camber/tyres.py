@@ -44,14 +44,14 @@ def classic_names() -> list[str]:
 
 
 def read_tir_model(path: str | Path, *, combined: bool = True, limits: bool = False,
-                   mount: str | None = None, strict: bool = False):
+                   mount: str | None = None, strict: bool = False, turn_slip: bool = False):
     """The symbolic Magic Formula model of a .tir file (version from FITTYP / PROPERTY_FILE_FORMAT).
 
     Parameters
     ----------
     path : str or Path
         The .tir file (bundled ones by name).
-    combined, limits, mount : see :func:`tyre`.
+    combined, limits, mount, turn_slip : see :func:`tyre`.
     strict : bool
         Coefficients of the version that the model uses but the file lacks are an error (default:
         a warning listing them).
@@ -67,13 +67,14 @@ def read_tir_model(path: str | Path, *, combined: bool = True, limits: bool = Fa
     tir = read_tir(_resolve(path))
     tir.check_sections()
     model = magic_formula(tir.values_si(), tir.version, tyreside=tir.tyreside, combined=combined,
-                          limits=limits, mount=mount, name=Path(path).stem, where=str(path))
+                          limits=limits, mount=mount, name=Path(path).stem, where=str(path),
+                          turn_slip=turn_slip)
     tir.check_coefficients(list(model.parameters), tir.version, strict=strict)
     return model
 
 
 def tyre(source: str | Path, *, combined: bool = True, limits: bool = False, mount: str | None = None,
-         parameters=None, strict: bool = False) -> CompiledTyre:
+         parameters=None, strict: bool = False, turn_slip: bool = False) -> CompiledTyre:
     """A compiled tyre model from a .tir file or a classic model name.
 
     Parameters
@@ -90,6 +91,10 @@ def tyre(source: str | Path, *, combined: bool = True, limits: bool = False, mou
         file's TYRESIDE).
     parameters : ParameterSet, optional
         Classic models: replaces the bundled parameter set.
+    turn_slip : bool
+        Magic Formula 6.1/6.2: steady-state turn slip (Pacejka 2012 §4.3.3, the zeta factors), with
+        the input ``phit`` [1/m] (path curvature, positive turning left in ISO-W); camber then acts
+        through the spin.  With ``phit = 0`` and zero camber the forces equal those without it.
     strict : bool
         Magic Formula: coefficients of the file's version that the model uses but the file lacks
         are an error instead of a warning (a missing required section is always an error).
@@ -102,7 +107,10 @@ def tyre(source: str | Path, *, combined: bool = True, limits: bool = False, mou
     """
     s = str(source)
     if s.lower().endswith(".tir") or Path(s).is_file():
-        return compile_tyre(read_tir_model(s, combined=combined, limits=limits, mount=mount, strict=strict))
+        return compile_tyre(read_tir_model(s, combined=combined, limits=limits, mount=mount, strict=strict,
+                                           turn_slip=turn_slip))
+    if turn_slip:
+        raise CamberError(f"turn slip is a Magic Formula 6.1/6.2 option; {s!r} is not a .tir file")
     names = classic_names()
     if s not in names:
         raise one_of("tyre model", s, names + ["<file>.tir"])

@@ -25,6 +25,7 @@ import sympy as sp
 from camber.symbolic.errors import CamberError, one_of
 from camber.symbolic.tyres.base import OUTPUTS, STANDARD_INPUTS, TyreModel
 
+from .tyre_inputs import warn_inputs
 from .translate import to_casadi
 
 __all__ = ["CompiledTyre", "compile_tyre", "INPUT_NAMES"]
@@ -128,11 +129,12 @@ class CompiledTyre:
                 self.defaults["vx"] if vx is None else vx, self.defaults["p"] if p is None else p,
                 0.0 if phit is None else phit]
         args = [np.asarray(a, float) for a in args]
+        warn_inputs(args[0], args[3], where=f"tyre '{self.name}'")   # Fz <= 0 (SAE signs?), |gamma| > 45 deg
         shape = np.broadcast_shapes(*(a.shape for a in args))
         fn = self._numpy_fn(outputs)
         size = int(np.prod(shape))
         if size <= 2 * CHUNK:
-            values = fn(*args)
+            values = fn(*np.broadcast_arrays(*args))   # mixed scalar/array conditions in folded Piecewise
             return {o: np.broadcast_to(np.asarray(v, float), shape).copy() for o, v in zip(outputs, values)}
         # Long arrays in cache-sized chunks: the ~150 temporaries then stay in cache (about 1.5x faster).
         flat = [np.broadcast_to(a, shape).ravel() for a in args]

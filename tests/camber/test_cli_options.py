@@ -127,3 +127,29 @@ def test_export_options_reach_the_generated_code(tmp_path):
     res = camber.simulate(cm, U[:, 0], dict(zip(cm.input_names, U[:, 1:].T)))
     for i, s in enumerate(cm.state_names):                           # baked parameters: the bundled values
         assert np.max(np.abs(X[:, 1 + i] - res[s])) < 1e-12
+
+
+def test_tire_eval_turn_slip_uses_the_phit_column(tmp_path):
+    """--turn-slip evaluates the MF 6.1 turn-slip model on the grid's phit column (compared with the
+    Python model evaluated independently); without it a non-zero phit is refused, not ignored."""
+    import numpy as np
+
+    from camber.cli import main
+    from camber.io.table import read_table
+    from camber.tyres import tyre
+
+    grid = tmp_path / "grid.csv"
+    grid.write_text("Fz,kappa,alpha,gamma,phit\n4000,0,0.02,0,0\n4000,0,0.02,0,0.05\n4000,0.03,0,0,-0.1\n",
+                    encoding="utf-8")
+    assert main(["tire", "eval", "mf61_example.tir", "--input", str(grid), "--output", str(tmp_path / "a.csv")]) == 2
+    assert not (tmp_path / "a.csv").exists()
+    assert main(["tire", "eval", "mf61_example.tir", "--input", str(grid), "--output", str(tmp_path / "b.csv"),
+                 "--turn-slip"]) == 0
+    out = read_table(tmp_path / "b.csv")
+    ref = tyre("mf61_example.tir", turn_slip=True).forces([4000.0] * 3, [0, 0, 0.03], [0.02, 0.02, 0], 0.0,
+                                                          phit=[0, 0.05, -0.1])
+    for k in ("Fx", "Fy", "Mz"):
+        np.testing.assert_allclose(out[k], ref[k], rtol=1e-9, atol=1e-9)
+    plain = tyre("mf61_example.tir").forces(4000.0, 0.0, 0.02, 0.0)
+    assert abs(out["Fy"][0] - plain["Fy"]) < 1e-6 * abs(plain["Fy"])     # phit = 0: the plain model
+    assert abs(out["Mz"][1] - out["Mz"][0]) > 1e-3 * abs(out["Mz"][0])   # turn slip changes Mz

@@ -474,8 +474,8 @@ def test_effective_rolling_radius(tyres, values, key, file):
 
 
 def _vertical_model_load(v, Rl, Fx, Fy, vx, kappa, p):
-    """Fz = Fz0 k (Q_FZ1 x + Q_FZ2 x^2), x = (R_Omega - Rl)/R0, k = (1 + Q_V2 |Omega| R0/V0 - Q_FCX (Fx/Fz0)^2
-    - Q_FCY (Fy/Fz0)^2)(1 + PFZ1 dpi), Q_FZ1 = sqrt((Cz R0/Fz0)^2 - 4 Q_FZ2), Cz = VERTICAL_STIFFNESS (the
+    """Fz = Fz0 k (Q_FZ1 x + Q_FZ2 x^2), x = (R_Omega - Rl)/R0, k = (1 + Q_V2 |Omega| R0/V0 - (Q_FCX Fx/Fz0)^2
+    - (Q_FCY Fy/Fz0)^2)(1 + PFZ1 dpi), Q_FZ1 = sqrt((Cz R0/Fz0)^2 - 4 Q_FZ2), Cz = VERTICAL_STIFFNESS (the
     stiffness at nominal load and pressure; Pacejka 2012 4.E68, MF-Tyre 6.1)."""
     R0, Fz0, V0 = v["UNLOADED_RADIUS"], v["FNOMIN"], v["LONGVL"]
     dpi = (p - v["NOMPRES"]) / v["NOMPRES"]
@@ -483,7 +483,7 @@ def _vertical_model_load(v, Rl, Fx, Fy, vx, kappa, p):
     R_omega = R0 * (v["Q_RE0"] + v["Q_V1"] * (omega * R0 / V0) ** 2)
     x = (R_omega - Rl) / R0
     q_fz1 = math.sqrt((v["VERTICAL_STIFFNESS"] * R0 / Fz0) ** 2 - 4 * v["Q_FZ2"])
-    k = ((1 + v["Q_V2"] * abs(omega) * R0 / V0 - v["Q_FCX"] * (Fx / Fz0) ** 2 - v["Q_FCY"] * (Fy / Fz0) ** 2)
+    k = ((1 + v["Q_V2"] * abs(omega) * R0 / V0 - (v["Q_FCX"] * Fx / Fz0) ** 2 - (v["Q_FCY"] * Fy / Fz0) ** 2)
          * (1 + v["PFZ1"] * dpi))
     return Fz0 * k * (q_fz1 * x + v["Q_FZ2"] * x**2)
 

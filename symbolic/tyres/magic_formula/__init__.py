@@ -11,8 +11,13 @@ combined : bool
     Combined slip (4.E50-4.E78); ``False`` returns the pure-slip forces as Fx, Fy, Mz.
 limits : bool
     Clip the inputs to the .tir ranges FZMIN/FZMAX, KPUMIN/KPUMAX, ALPMIN/ALPMAX, CAMMIN/CAMMAX,
-    PRESMIN/PRESMAX (only those present in the file), and the curvature factors Ex, Ey, Et to
-    at most 1 (as MFeval's limit checks do).
+    PRESMIN/PRESMAX (only those present in the file), and the curvature factors Ex, Ey, Et and
+    the combined-slip Exa, Eyk to at most 1 (as MFeval's limit checks do).
+turn_slip : bool
+    MF 6.1/6.2 steady-state turn slip (Pacejka 2012 §4.3.3; NOTE 17 of :mod:`.equations`): the
+    model takes the turn slip ``phit`` [1/m] as its last input and camber acts through the spin
+    phi.  Off by default (the ``phit`` input is then ignored, NOTE 9).  With ``phit = 0`` and zero
+    camber it gives exactly the model without turn slip.
 mount : {'left', 'right', None}
     The side of the vehicle the tyre is mounted on.  When it differs from the file's TYRESIDE,
     the model is mirrored: it is evaluated at (-alpha, -gamma) and Fy, Mx, Mz change sign.
@@ -27,7 +32,7 @@ import sympy as sp
 
 from ...errors import CamberError, one_of
 from ...parameters import Parameter, ParameterSet
-from ..base import Fz as FZ, TyreModel, alpha as ALPHA, gamma as GAMMA, kappa as KAPPA, p as P, vx as VX
+from ..base import Fz as FZ, TyreModel, alpha as ALPHA, gamma as GAMMA, kappa as KAPPA, p as P, phit as PHIT, vx as VX
 from . import equations as eq
 from .coefficients import REQUIRED_KEYS, SCALING, VERSIONS, Coefficients
 
@@ -39,7 +44,8 @@ _LIMITS = {FZ: ("FZMIN", "FZMAX"), KAPPA: ("KPUMIN", "KPUMAX"), ALPHA: ("ALPMIN"
 
 def magic_formula(values: Mapping[str, float], version: str, *, tyreside: str = "unknown",
                   combined: bool = True, limits: bool = False, mount: str | None = None,
-                  name: str = "", where: str = "<tyre>", forces_only: bool = False) -> TyreModel:
+                  name: str = "", where: str = "<tyre>", forces_only: bool = False,
+                  turn_slip: bool = False) -> TyreModel:
     """Build a Magic Formula model from .tir coefficient values.
 
     Parameters
@@ -55,15 +61,19 @@ def magic_formula(values: Mapping[str, float], version: str, *, tyreside: str = 
     forces_only : bool
         Build only the pure-slip forces Fx0, Fy0 (and their stiffnesses): a much smaller model for
         the first fit stages.
+    turn_slip : bool
+        Turn slip (MF 6.x only): adds the input ``phit`` [1/m] (see the module docstring).
 
     Returns
     -------
     TyreModel
-        Inputs (Fz [N], kappa [-], alpha [rad], gamma [rad], vx [m/s], p [Pa]); outputs Fx, Fy
-        [N], Mx, My, Mz [N m] (ISO-W), the pure-slip forces Fx0, Fy0, Mz0, the stiffnesses Kxk
-        [N] (slip stiffness), Kya [N/rad] (cornering), Kyg0 [N/rad] (camber, at zero slip), the
-        friction coefficients mux, muy, the pneumatic trail t [m], and the effective rolling
-        radius Re [m] (and loaded radius Rl [m] for 6.x).
+        Inputs (Fz [N], kappa [-], alpha [rad], gamma [rad], vx [m/s], p [Pa] (6.x), phit [1/m]
+        (with ``turn_slip``)); outputs Fx, Fy [N], Mx, My, Mz [N m] (ISO-W), the pure-slip forces
+        Fx0, Fy0, Mz0, the stiffnesses Kxk [N] (slip stiffness), Kya [N/rad] (cornering), Kyg0
+        [N/rad] (camber, at zero slip), the friction coefficients mux, muy, the pneumatic trail t
+        [m], the effective rolling radius Re [m] (with VERTICAL_STIFFNESS; 6.x also the deflection
+        rho [m] and loaded radius Rl [m]), and the contact patch half length a and half width b [m]
+        (with WIDTH and VERTICAL_STIFFNESS).
     """
     if version not in VERSIONS:
         raise one_of("Magic Formula version", version, VERSIONS, context=where)
@@ -71,6 +81,14 @@ def magic_formula(values: Mapping[str, float], version: str, *, tyreside: str = 
         raise one_of("mount side", str(mount), ["left", "right"], context=where)
     c = Coefficients(values, where)
     c.limits = limits
+    if turn_slip:
+        if version == "mf52":
+            raise CamberError(f"{where}: turn slip needs an MF 6.1/6.2 file (PAC2002/MF 5.2 has no turn-slip "
+                              "coefficients); build without turn_slip")
+        zero = [k for k in ("PHYP1", "PHYP2", "QDRP1") if c.value(k) == 0]
+        if zero:
+            raise CamberError(f"{where}: turn slip needs non-zero {', '.join(repr(k) for k in zero)} "
+                              "(turn-slip coefficients missing from the file?)")
     if version != "mf52" and not c.value("NOMPRES") > 0:
         raise CamberError(f"{where}: key 'NOMPRES' must be positive for {version}")
     Fz, kappa, alpha, gamma, vx, p = FZ, KAPPA, ALPHA, GAMMA, VX, P
@@ -99,16 +117,24 @@ def magic_formula(values: Mapping[str, float], version: str, *, tyreside: str = 
                          description=f"Magic Formula {version[2]}.{version[3]} pure-slip forces", source=where,
                          options=dict(version=version, combined=False, limits=limits, tyreside=tyreside))
     b0 = eq.basic(c, version, Fz, kappa, alpha, 0, vx, p)       # zero-camber copy for Mz (NOTE 4)
-    y0 = eq.fy0(c, version, b0, Fz, alpha)
-    z = eq.mz0(c, version, b, y, y0["Fy0"], Fz, alpha, gamma, vx)
+    y0 = eq.fy0(c, version, b0, Fz, alpha)                      # (no turn slip either: MFeval's sub0)
+    has_radii = "VERTICAL_STIFFNESS" in c.values
+    ts = eq.NO_TURN_SLIP
+    if turn_slip:   # the spin needs Omega = (1 + kappa) Vx / Re
+        Re = (eq.rolling_radius(c, version, b, Fz, kappa, vx, 0, 0)["Re"] if has_radii
+              else c["UNLOADED_RADIUS"] * c["Q_RE0"])
+        ts = eq.turn_slip(c, b, Fz, kappa, alpha, gamma, vx, PHIT, (1 + kappa) * vx / Re)
+        x = eq.fx0(c, version, b, Fz, kappa, ts)
+        y = eq.fy0(c, version, b, Fz, alpha, ts)
+    fyc = eq.fy_combined(c, b, y, y["Fy0"], kappa, alpha, ts)
+    z = eq.mz0(c, version, b, y, y0["Fy0"], Fz, alpha, gamma, vx, ts, fyc["Gyk"])
     out = {"Fx0": x["Fx0"], "Fy0": y["Fy0"], "Mz0": z["Mz0"], "Kxk": x["Kxk"], "Kya": y["Kya"],
            "Kyg0": y["Kyg0"], "mux": x["mux"], "muy": y["muy"], "t": z["t0"]}
     if combined:
         fxc = eq.fx_combined(c, b, x, kappa, alpha)
-        fyc = eq.fy_combined(c, b, y, y["Fy0"], kappa, alpha)
-        fy_prime = eq.fy_combined(c, b0, y0, y0["Fy0"], kappa, alpha)
-        Fy_prime = fy_prime["Fy"] - fy_prime["SVyk"]                        # (4.E74)
-        mzc = eq.mz_combined(c, b, x, z, fxc["Fx"], fyc["Fy"], Fy_prime, kappa, gamma)
+        # (4.E74) F'y = Gyk Fy0(gamma = 0), Gyk at the actual camber (NOTE 4)
+        Fy_prime = eq.fy_combined(c, b, y0, y0["Fy0"], kappa, alpha)["Gyk"] * y0["Fy0"] if version != "mf52" else 0
+        mzc = eq.mz_combined(c, version, b, x, z, fxc["Fx"], fyc["Fy"], Fy_prime, fyc["SVyk"], kappa, gamma)
         Fx, Fy, Mz = fxc["Fx"], fyc["Fy"], mzc["Mz"]
         out["t"] = mzc["t"]
     else:
@@ -116,20 +142,24 @@ def magic_formula(values: Mapping[str, float], version: str, *, tyreside: str = 
     out.update(Fx=Fx, Fy=Fy, Mz=Mz, Mx=eq.mx(c, version, b, Fz, Fy, gamma), My=eq.my(c, version, b, Fz, Fx, gamma, vx, p))
     for k in ("Fx", "Fy", "Mx", "My", "Mz", "Fx0", "Fy0", "Mz0"):
         out[k] = contact * out[k]
-    if "VERTICAL_STIFFNESS" in c.values:
+    if has_radii:
         out.update({k: v for k, v in eq.rolling_radius(c, version, b, Fz, kappa, vx, Fx, Fy).items()
-                    if k in ("Re", "Rl")})
+                    if k in ("Re", "rho", "Rl")})
+        if "WIDTH" in c.values:
+            out.update(eq.contact_patch(c, version, b, Fz))
     side = tyreside.lower() if tyreside else "unknown"
     if mount is not None and side in ("left", "right") and mount != side:
         flip = {ALPHA: -ALPHA, GAMMA: -GAMMA}
         out = {k: v.xreplace(flip) for k, v in out.items()}
         for k in ("Fy", "Mx", "Mz", "Fy0", "Mz0", "Kyg0"):
             out[k] = -out[k]
+        if turn_slip:   # a mirrored tyre turns the other way
+            out = {k: v.xreplace({PHIT: -PHIT}) for k, v in out.items()}
         side = mount
     params = ParameterSet(name or version, [Parameter(k, v, None, source=where) for k, v in c.used.items()],
                           source=where)
-    inputs = (FZ, KAPPA, ALPHA, GAMMA, VX) + ((P,) if version != "mf52" else ())
+    inputs = (FZ, KAPPA, ALPHA, GAMMA, VX) + ((P,) if version != "mf52" else ()) + ((PHIT,) if turn_slip else ())
     return TyreModel(name or version, inputs, params, out,
                      description=f"Magic Formula {version[2]}.{version[3]} ({'combined' if combined else 'pure'} slip)",
                      source=where, options=dict(version=version, combined=combined, limits=limits,
-                                                tyreside=side))
+                                                tyreside=side, turn_slip=turn_slip))
