@@ -695,7 +695,7 @@ def test_dimension_table_keys_are_known():
 # incomplete files: truncation, missing coefficients, duplicated keys
 # ------------------------------------------------------------------------------------------
 
-def _model(text: str, tmp_path: Path, name: str = "cut.tir", **kw):
+def _tir_model(text: str, tmp_path: Path, name: str = "cut.tir", **kw):
     from camber.tyres import read_tir_model
 
     f = tmp_path / name
@@ -723,7 +723,7 @@ def test_truncated_file_is_an_error_not_zero_forces(tmp_path, where, missing):
         m = re.search(r"FNOMIN\s*=\s*", text)
         cut = text[:m.end()] + "67"                       # FNOMIN = 67 (was 6752), no line break
     with pytest.raises(CamberError) as e:
-        _model(cut, tmp_path)
+        _tir_model(cut, tmp_path)
     msg = str(e.value)
     assert "cut.tir: missing section" in msg and missing in msg and "truncated" in msg and "\n" not in msg
 
@@ -732,7 +732,7 @@ def test_file_cut_mid_number_in_its_last_section_is_an_error(tmp_path):
     text = TEXTS["mf52_example.tir"]                      # [ALIGNING_COEFFICIENTS] is the last section
     m = re.search(r"QBZ2\s*=\s*-?\d", text)
     with pytest.raises(CamberError) as e:
-        _model(text[:m.end()], tmp_path)
+        _tir_model(text[:m.end()], tmp_path)
     msg = str(e.value)
     assert re.search(r"cut\.tir:\d+: the file ends without a line break", msg)
     assert "[ALIGNING_COEFFICIENTS] lacks" in msg and "QBZ3" in msg and "truncated" in msg
@@ -742,7 +742,7 @@ def test_complete_file_without_final_line_break_only_warns(tmp_path):
     text = TEXTS["mf61_example.tir"].rstrip("\r\n")
     last = text.splitlines()[-1]
     with pytest.warns(CamberWarning, match="ends without a line break"):
-        model, _ = _model(text, tmp_path)
+        model, _ = _tir_model(text, tmp_path)
     assert model.parameters["FNOMIN"].value == read_tir(TIRES / "mf61_example.tir")["FNOMIN"] and "=" in last
 
 
@@ -750,13 +750,13 @@ def test_missing_coefficients_are_listed_and_strict_makes_them_an_error(tmp_path
     text = "".join(l for l in lines_of(TEXTS["mf61_example.tir"])
                    if not re.match(r"\s*(PCY1|PKY1)\s*=", l))
     with pytest.warns(CamberWarning) as record:
-        model, f = _model(text, tmp_path)
+        model, f = _tir_model(text, tmp_path)
     msgs = [str(w.message) for w in record if "coefficient" in str(w.message)]
     assert len(msgs) == 1 and "2 coefficients of the mf61 model missing" in msgs[0]
     assert "PCY1" in msgs[0] and "PKY1" in msgs[0] and str(f) in msgs[0]
     assert model.parameters["PCY1"].value == 0.0          # what the warning says
     with pytest.raises(CamberError, match=r"PCY1, PKY1 \(strict\)"):
-        _model(text, tmp_path, strict=True)
+        _tir_model(text, tmp_path, strict=True)
 
 
 def test_complete_bundled_file_gives_no_warning(tmp_path):
@@ -764,7 +764,7 @@ def test_complete_bundled_file_gives_no_warning(tmp_path):
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        _model(TEXTS["mf61_example.tir"], tmp_path)
+        _tir_model(TEXTS["mf61_example.tir"], tmp_path)
 
 
 def test_duplicated_key_warns_with_both_lines_and_the_last_wins():
