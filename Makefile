@@ -1,6 +1,6 @@
 # camber: two commands on a fresh machine (Python 3.11+, a C compiler and make):
 #   make demo   - create .venv, install camber, run the main job (writes camber-demo/report.md)
-#   make test   - create .venv, install camber with its test extra (pytest, hypothesis, scipy, cmake),
+#   make test   - create .venv, install camber with its test extra (pytest, pytest-xdist, hypothesis, scipy, cmake),
 #                 run the test suite; no test skips itself (CAMBER_ALLOW_SKIPS=1 to allow skips)
 #   make test-ci - the same with CI=true: Hypothesis derandomised (the same examples every run)
 #   make bench  - the speed benchmarks (benchmarks/bench_*.py), each against its baseline
@@ -26,11 +26,14 @@ $(VENV)/.installed-test: $(VENV)/.installed pyproject.toml
 demo: $(VENV)/.installed
 	$(BIN)/camber demo --out camber-demo --force
 
+# the suite runs on every core (pytest-xdist; one file per worker keeps module fixtures shared)
+PYTEST := $(BIN)/python -m pytest -n auto --dist loadfile
+
 test: $(VENV)/.installed-test
-	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/python -m pytest
+	PATH="$(abspath $(BIN)):$$PATH" $(PYTEST)
 
 test-ci: $(VENV)/.installed-test
-	CI=true PATH="$(abspath $(BIN)):$$PATH" $(BIN)/python -m pytest
+	CI=true PATH="$(abspath $(BIN)):$$PATH" $(PYTEST)
 
 bench: $(VENV)/.installed-test
 	@for b in benchmarks/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
