@@ -6,9 +6,9 @@
     camber simulate MODEL --maneuver NAME [--speed M_S] [--duration S] [--params FILE]
                     [--set NAME=VALUE ...] [--method M] [--integrator I] [--dt S] [--output-every N]
                     --out DIR [--force]
-    camber tire eval FILE.tir --input GRID.csv --output OUT.csv [--pure] [--limits] [--mount SIDE] [--turn-slip] [--force]
-    camber tire plot FILE.tir --out DIR [--pure] [--limits] [--mount SIDE] [--force]
-    camber fit DATA.csv --model MODEL [--mode MODE] [--start START.tir] --out FITTED.tir [--report DIR] [--force]
+    camber tire eval FILE.tir --input GRID.csv --output OUT.csv [--pure] [--limits] [--mount SIDE] [--turn-slip] [--strict] [--force]
+    camber tire plot FILE.tir --out DIR [--pure] [--limits] [--mount SIDE] [--strict] [--force]
+    camber fit DATA.csv --model MODEL [--mode MODE] [--start START.tir] --out FITTED.tir [--report DIR] [--quiet] [--force]
     camber export MODEL --out DIR [--tire FILE.tir] [--bake-parameters] [--force]
     camber kinematics GEOMETRY --analysis NAME --out DIR [--axle AXLE] [--travel MIN MAX] [--rack MIN MAX]
                       [--points N] [--force]
@@ -230,7 +230,8 @@ def cmd_tire_eval(args) -> int:
 
     check_writable(args.output, args.force)
     turn_slip = getattr(args, "turn_slip", False)
-    t = tyre(args.file, combined=not args.pure, limits=args.limits, mount=args.mount, turn_slip=turn_slip)
+    t = tyre(args.file, combined=not args.pure, limits=args.limits, mount=args.mount, turn_slip=turn_slip,
+             strict=args.strict)
     grid = read_table(args.input, required=("Fz", "kappa", "alpha"), optional=("gamma", "vx", "p", "phit"))
     if "phit" in grid and not turn_slip and np.any(grid["phit"] != 0):
         raise CamberError(f"{args.input}: column 'phit' has non-zero turn slip but the tyre is built "
@@ -267,7 +268,7 @@ def cmd_tire_plot(args) -> int:
 
     out = Path(args.out)
     _outputs_free(out, FILES, args.force)
-    t = tyre(args.file, combined=not args.pure, limits=args.limits, mount=args.mount)
+    t = tyre(args.file, combined=not args.pure, limits=args.limits, mount=args.mount, strict=args.strict)
     with output_directory(out, FILES, args.force) as work:
         written = plot_tyre(t, work, force=True, title=Path(args.file).name)
     for path in written:
@@ -283,7 +284,7 @@ def cmd_fit(args) -> int:
     _progress(f"fitting {args.model} ({args.mode}) to {args.data}")
     result = fit(args.data, model=args.model, mode=args.mode, start=args.start, out=args.out, report=args.report,
                  fixed=fixed or None, force=args.force, solver=args.solver, loss=args.loss,
-                 progress=lambda line: _progress(line.strip()))
+                 progress=lambda line: _progress(line.strip()), **({"verbose": False} if args.quiet else {}))
     print(result.summary())
     print(f"wrote {args.out}" + (f" and {Path(args.report) / 'report.md'}" if args.report else ""))
     return 0
@@ -549,6 +550,8 @@ def build_parser() -> argparse.ArgumentParser:
         t.add_argument("--pure", action="store_true", help="pure slip instead of combined")
         t.add_argument("--limits", action="store_true", help="clip inputs to the file's ranges")
         t.add_argument("--mount", choices=("left", "right"), help="side the tyre is mounted on (mirrors if needed)")
+        t.add_argument("--strict", action="store_true",
+                       help="a coefficient of the file's version that the model uses but the file lacks is an error")
         t.add_argument("--force", action="store_true", help="overwrite existing output")
         t.set_defaults(func=cmd_tire_eval if name == "eval" else cmd_tire_plot)
     tire.set_defaults(func=lambda a: (tire.print_help(), 0)[1])
@@ -583,6 +586,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--nompres", type=float, help="nominal pressure NOMPRES [Pa] (fixed)")
     s.add_argument("--solver", default="lm", choices=("lm", "ipopt"), help="Levenberg-Marquardt (default) or IPOPT")
     s.add_argument("--loss", default="linear", choices=("linear", "huber"), help="least squares or Huber (robust)")
+    s.add_argument("--quiet", action="store_true", help="no per-iteration progress lines on stderr")
     s.add_argument("--force", action="store_true", help="overwrite existing output")
     s.set_defaults(func=cmd_fit)
 

@@ -153,3 +153,52 @@ def test_tire_eval_turn_slip_uses_the_phit_column(tmp_path):
     plain = tyre("mf61_example.tir").forces(4000.0, 0.0, 0.02, 0.0)
     assert abs(out["Fy"][0] - plain["Fy"]) < 1e-6 * abs(plain["Fy"])     # phit = 0: the plain model
     assert abs(out["Mz"][1] - out["Mz"][0]) > 1e-3 * abs(out["Mz"][0])   # turn slip changes Mz
+
+
+def test_tire_strict_refuses_a_file_missing_coefficients(tmp_path):
+    """The bundled Sedan PAC2002 file lacks MF 5.2 coefficients (combined slip, Mx, My): tire eval
+    warns and evaluates by default, and with --strict stops with one line naming them."""
+    import contextlib
+    import io
+
+    from camber.cli import main
+
+    grid = tmp_path / "grid.csv"
+    grid.write_text("Fz,kappa,alpha\n4000,0,0.02\n", encoding="utf-8")
+    args = ["tire", "eval", "Sedan_Pac02Tire.tir", "--input", str(grid)]
+    assert main(args + ["--output", str(tmp_path / "a.csv")]) == 0 and (tmp_path / "a.csv").exists()
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        code = main(args + ["--output", str(tmp_path / "b.csv"), "--strict"])
+    assert code == 2 and not (tmp_path / "b.csv").exists()
+    lines = [l for l in err.getvalue().splitlines() if l.startswith("camber: error")]
+    assert len(lines) == 1 and "Sedan_Pac02Tire.tir" in lines[0] and "RBX1" in lines[0], err.getvalue()
+
+
+def test_fit_quiet_silences_iteration_lines(tmp_path, monkeypatch):
+    """camber fit --quiet: no per-iteration lines. The 2 s threshold is forced to 0, so the run
+    without --quiet shows them."""
+    import contextlib
+    import io
+
+    import camber.fitting
+    from camber.cli import main
+    from camber.io.tyre_data import synthetic_data, write_tyre_data
+
+    original = camber.fitting.fit
+    monkeypatch.setattr(camber.fitting, "fit", lambda *a, **k: original(*a, progress_after=0.0, **k))
+    data = tmp_path / "rig.csv"
+    write_tyre_data(data, synthetic_data("mf61_example.tir", mode="fy0", noise=0.01, seed=2))
+    outs = {}
+    for flag in ([], ["--quiet"]):
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err):
+            code = main(["fit", str(data), "--model", "mf61", "--mode", "fy0", "--start", "mf61_example.tir",
+                         "--out", str(tmp_path / f"f{len(flag)}.tir")] + flag)
+        assert code == 0, err.getvalue()
+        outs[bool(flag)] = err.getvalue()
+    import re
+
+    per_iteration = re.compile(r"fy0 iteration \d+: cost ")
+    assert per_iteration.search(outs[False]) and not per_iteration.search(outs[True])
+    assert "RMSE" in outs[True]                        # the stage summaries still show
