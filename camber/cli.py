@@ -34,7 +34,7 @@ from pathlib import Path
 
 from camber import __version__
 from camber.outputs import check_outputs_free, describe_os_error, output_directory, write_error
-from camber.symbolic.errors import CamberError
+from camber.symbolic.errors import CamberError, canonical_name
 
 #: exit status on Ctrl-C (128 + SIGINT, as shells report it)
 EXIT_INTERRUPTED = 130
@@ -47,19 +47,6 @@ def _progress(msg: str) -> None:
 def _outputs_free(out: Path, names, force: bool) -> None:
     """Refuse to overwrite any of ``names`` in ``out`` unless ``force``."""
     check_outputs_free(out, names, force)
-
-
-def canonical_name(value: str, valid) -> str:
-    """``value`` spelled as the entry of ``valid`` it names, hyphens and underscores being the same
-    (``'quarter-car'`` -> ``'quarter_car'``, ``'random_road'`` -> ``'random-road'``); unchanged when
-    none matches (the caller reports it)."""
-    if value in valid:
-        return value
-    key = value.replace("_", "-")
-    for v in valid:
-        if v.replace("_", "-") == key:
-            return v
-    return value
 
 
 def _positive(option: str, value, integer: bool = False):
@@ -186,8 +173,6 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_stability(args) -> int:
-    import numpy as np
-
     from camber.codegen.integrators import stability
     from camber.models import compiled, model_names
     from camber.symbolic.errors import one_of

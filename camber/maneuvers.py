@@ -16,7 +16,7 @@ import numpy as np
 
 from camber.codegen import road
 from camber.codegen.compiled import CompiledModel
-from camber.symbolic.errors import CamberError, one_of
+from camber.symbolic.errors import CamberError, canonical_name, one_of
 
 __all__ = ["MANEUVERS", "maneuver_inputs", "road_inputs", "canonical_maneuver", "describe_maneuvers"]
 
@@ -51,11 +51,7 @@ MANEUVERS = {m.name: m for m in [
 
 def canonical_maneuver(name: str) -> str:
     """The manoeuvre ``name`` names, hyphens and underscores alike (``'random_road'``)."""
-    if isinstance(name, str) and name not in MANEUVERS:
-        for m in MANEUVERS:
-            if m.replace("_", "-") == name.replace("_", "-"):
-                return m
-    return name
+    return canonical_name(name, MANEUVERS)
 
 
 def describe_maneuvers() -> list[tuple[str, str, float, str, str]]:

@@ -11,7 +11,7 @@ import sympy
 
 from camber.codegen.cache import cached
 from camber.codegen.compiled import CompiledModel, compile_model
-from camber.symbolic.errors import CamberError, one_of
+from camber.symbolic.errors import CamberError, canonical_name, one_of
 from camber.symbolic.mechanics import METHODS
 from camber.symbolic.model import Model
 from camber.symbolic.parameters import ParameterSet
@@ -27,19 +27,11 @@ def model_names() -> list[str]:
 
 def canonical_model_name(name: str) -> str:
     """The bundled model ``name`` names, hyphens and underscores alike (``'quarter-car'``)."""
-    if isinstance(name, str) and name not in MODELS:
-        for m in MODELS:
-            if m.replace("_", "-") == name.replace("_", "-"):
-                return m
-    return name
+    return canonical_name(name, MODELS)
 
 
 def _canonical_method(method: str) -> str:
-    if isinstance(method, str) and method not in METHODS:
-        for m in METHODS:
-            if m.replace("_", "-") == method.replace("_", "-"):
-                return m
-    return method
+    return canonical_name(method, METHODS)
 
 
 def load_parameters(path: str | Path | None) -> ParameterSet | None:

@@ -517,7 +517,7 @@ def export_tyre_c(tyre, out: str | Path, *, name: str = "tyre", bake_parameters:
     header += [f"/* coefficient values (SI), in this order: {', '.join(tyre.parameter_names)} */",
                f"extern const double {name}_parameters[{len(tyre.parameter_names)}];",
                f"/* y[{N}_NY] = tyre(u[7], p); p ignored when the parameters are baked in (pass NULL) */",
-               f"int {name}_eval(const double *u, const double *p, double *y);", f"#endif", ""]
+               f"int {name}_eval(const double *u, const double *p, double *y);", "#endif", ""]
     source = [f'#include "{name}_model.h"',
               f"const double {name}_parameters[{len(tyre.parameter_names)}] = {_array(tyre.parameter_values)};", "",
               _wrapper(f"{name}_eval", ["const double *u, const double *p", "double *y"], ["y"], f)]

@@ -18,7 +18,7 @@ from typing import Callable, Mapping
 import casadi as ca
 import numpy as np
 
-from camber.symbolic.errors import CamberError, CamberWarning, one_of
+from camber.symbolic.errors import CamberError, CamberWarning, canonical_name, one_of
 from camber.symbolic.model import Model
 
 from .compiled import CompiledModel
@@ -223,9 +223,7 @@ def _gib(b: float) -> str:
 
 def _canonical_method(method: str) -> str:
     if isinstance(method, str) and method not in METHODS:
-        for m in METHODS:
-            if m.replace("_", "-") == method.replace("_", "-").lower():
-                return m
+        return canonical_name(method.lower(), METHODS)
     return method
 
 

@@ -9,6 +9,19 @@ re-exports it.
 from __future__ import annotations
 
 
+def canonical_name(value, valid):
+    """``value`` spelled as the entry of ``valid`` it names, hyphens and underscores being the same
+    (``'quarter-car'`` -> ``'quarter_car'``, ``'random_road'`` -> ``'random-road'``); unchanged when
+    none matches (the caller reports it with :func:`one_of`) or when it is not a string."""
+    if not isinstance(value, str) or value in valid:
+        return value
+    key = value.replace("_", "-")
+    for v in valid:
+        if v.replace("_", "-") == key:
+            return v
+    return value
+
+
 class CamberError(ValueError):
     """Bad input to camber: the message names what was wrong and where."""
 
