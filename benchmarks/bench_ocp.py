@@ -8,14 +8,20 @@ The work (issue 13's benchmark): the minimum-time double lane change of
 exact Hessian, MUMPS, the default tolerance (1e-8) and ``mu_strategy = adaptive``.
 
 * camber: :func:`camber.ocp.problems.lane_change.lane_change_problem` (the driver model's run as
-  the initial guess) with the model parameters folded in as numbers (``fold_parameters=True``),
-  ``ocp.build()`` (construction) and ``ocp.solve()`` (the solver call).
+  the initial guess) with the model parameters folded in as numbers (``fold_parameters=True``) and
+  ``derivatives='native'``: the constraint Jacobian and Lagrangian Hessian assembled from one
+  interval's and one node's exact derivatives, compiled to C and mapped over the grid on the
+  machine's cores (:mod:`camber.ocp.synthesis.derivatives`); ``ocp.build()`` (construction,
+  including the C compile: the benchmark's cache is private, so it is always cold) and
+  ``ocp.solve()`` (the solver call).  The same problem is also timed with those derivatives in
+  CasADi's VM (``'structured'``) and with CasADi's own derivatives of the whole NLP (``'casadi'``,
+  what camber did before): the native-vs-VM measurement.
 * baseline: rockit (``rockit-meco``) with the *same* NLP content, written the way rockit writes
   it: the compiled model's CasADi ``rhs(x, u, p)`` Function as ``set_der``; ``MultipleShooting(N,
   M=substeps, intg='rk')``; the same cone, exit, entry, bound and rate constraints, built from the
   same helpers (``corner_expressions``, ``section_indicator``) with the same widening and margin;
   the same variable scales; the same initial guess (camber's, decoded from its NLP start point);
-  the same IPOPT options dict (``expand`` included).
+  the same IPOPT options dict (``expand`` included), and CasADi's own derivatives (rockit's).
 
 Piecewise-linear controls in both.  camber's controls are linear between the nodes; rockit's are
 piecewise constant.  In rockit each controlled input is therefore a *state* u with u' = v, v the
@@ -67,13 +73,14 @@ IPOPT = {"ipopt.hessian_approximation": "exact", "ipopt.linear_solver": "mumps",
 
 
 def camber_problem(cm, N: int, substeps: int | None, extra: dict | None = None, expand: bool = True,
-                   fold: bool = True):
+                   fold: bool = True, derivatives: str = "native"):
     """The lane change posed by camber; returns (problem, setup seconds)."""
     from camber.ocp.problems.lane_change import LaneChangeSettings, lane_change_problem
 
     s = time.perf_counter()
     prob = lane_change_problem(cm, LaneChangeSettings(N=N, substeps=substeps, cone_margin=cone_margin_for(N),
-                                                      solver_options={**IPOPT, **(extra or {})}, expand=expand))
+                                                      solver_options={**IPOPT, **(extra or {})}, expand=expand,
+                                                      derivatives=derivatives))
     prob.ocp.fold_parameters = fold          # the model parameters as numbers in the NLP (before any build)
     return prob, time.perf_counter() - s
 
@@ -159,7 +166,8 @@ def rockit_problem(prob, constant_parameters: bool = False):
             ro.subject_to(ind * (lo - cy) <= 0)
     ro.add_objective(ro.T)
     ro.method(rockit.MultipleShooting(N=N, M=M, intg="rk"))
-    ro.solver("ipopt", dict(tr.options))                         # the very same options dict (expand too)
+    # the very same IPOPT options (expand too), without camber's own derivative functions
+    ro.solver("ipopt", {k: v for k, v in tr.options.items() if k not in ("jac_g", "hess_lag")})
     ro.set_initial(x, Xg)
     ro.set_initial(uc, Ug)
     ro.set_initial(v, Vg)
@@ -189,6 +197,8 @@ def main() -> None:
     ap.add_argument("--model-a", action="store_true",
                     help="also run Maalej's Model A (24 states, 21 RK4 substeps at N = 50; expanded to SX it needs "
                          "more than 24 GB, so it is built without expand: slow, not part of the default run)")
+    ap.add_argument("--variants", nargs="*", default=["structured", "casadi"],
+                    help="camber's derivatives in CasADi's VM to time as well (structured, casadi)")
     ap.add_argument("--model-a-limit", type=float, default=150.0, help="IPOPT wall-time limit [s] of Model A")
     args = ap.parse_args()
 
@@ -212,6 +222,23 @@ def main() -> None:
             walls_c.append(w)
         st_c = sol_c.stats
         J_c = float(st_c["objective"])
+        sd = tr.derivatives
+        print(f"camber derivatives: {prob.settings.derivatives}; blocks {', '.join(sd.structured)}; native "
+              f"{len(sd.native)} functions, compiled in {sd.compile_time:.1f} s (of the {t_build_c:.1f} s build)")
+
+        # the same camber problem with the derivatives in CasADi's VM: structured, and CasADi's own
+        variants = {}
+        for kind in args.variants:
+            pv, _ = camber_problem(cm, args.N, args.substeps, derivatives=kind)
+            t = time.perf_counter()
+            trv = pv.ocp.build()
+            tb = time.perf_counter() - t
+            wv, sv = [], None
+            for _ in range(args.repeats):
+                sv, w = camber_solve(pv)
+                wv.append(w)
+            variants[kind] = {"build": tb, "solve": statistics.median(wv), "iterations": int(sv.stats["iterations"]),
+                              "J": float(sv.stats["objective"]), "eval": evaluation_times(trv.solver.stats())}
 
         def rockit_run(constant):
             t = time.perf_counter()
@@ -244,6 +271,9 @@ def main() -> None:
         if rkc is not None:
             print(f"{'rockit, parameters folded in':<34}{rkc['build']:>14.2f}{statistics.median(rkc['walls']):>11.2f}"
                   f"{rkc['iterations']:>12d}{rkc['J']:>18.10f}  {rkc['stats']['return_status']}")
+        for kind, v in variants.items():
+            print(f"{'camber, ' + kind + ' (VM)':<34}{v['build']:>14.2f}{v['solve']:>11.2f}{v['iterations']:>12d}"
+                  f"{v['J']:>18.10f}")
         print(f"solve times: camber {', '.join(f'{w:.2f}' for w in walls_c)}; rockit {', '.join(f'{w:.2f}' for w in walls_r)} s"
               f" (solver call wall time, median of {args.repeats})")
         print(f"objective relative difference {rel:.2e} (goal <= 1e-6); largest state difference of the optima "
@@ -259,6 +289,12 @@ def main() -> None:
                "camber_objective": J_c, "rockit_objective": J_r, "objective_rel_diff": rel,
                "camber_build_s": round(t_build_c, 2), "rockit_build_s": round(t_build_r, 2),
                "max_state_difference": dx}
+        for kind, v in variants.items():
+            out.update({f"camber_{kind}_s": round(v["solve"], 3), f"camber_{kind}_iterations": v["iterations"],
+                        f"camber_{kind}_build_s": round(v["build"], 2),
+                        f"native_speedup_vs_{kind}": round(v["solve"] / t_c, 2)})
+            print(f"function evaluations [s], native / {kind}: " + "; ".join(
+                f"{k} {ev_c.get(k, 0.0):.3f} / {v['eval'].get(k, 0.0):.3f}" for k in ("g", "jac_g", "hess_l")))
         if rkc is not None:
             out.update({"rockit_folded_s": round(statistics.median(rkc["walls"]), 3),
                         "rockit_folded_iterations": rkc["iterations"], "rockit_folded_objective": rkc["J"],

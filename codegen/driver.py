@@ -69,6 +69,7 @@ from camber.symbolic.errors import CamberError, one_of
 from camber.symbolic.interface import Interface, Port
 
 from .compiled import CompiledModel
+from .compose import composed_functions
 from .files import jsonable
 from .paths import Path
 
@@ -539,30 +540,15 @@ def close_loop(cm: CompiledModel, path: Path | None = None, speed: float | None 
     u_full = ca.vertcat(*[driven[n] if n in driven else uin[n] for n in plant.input_names]) \
         if plant.n_inputs else S(0, 1)
     xd_dot = ca.vertcat(*[rates[n] for n, _ in d_states]) if nd else S(0, 1)
-    f = plant.functions
-    xdot = ca.vertcat(f["rhs"](xp, u_full, pp), xd_dot)
-    y = ca.vertcat(f["outputs"](xp, u_full, pp), *[e for *_, e in outputs])
     open_idx = [plant.input_names.index(n) for n in open_inputs]
 
     def pick(vec, extra_value):
         parts = [vec[i] for i in open_idx] + [S(extra_value)] * len(extra_inputs)
         return ca.vertcat(*parts) if parts else S(0, 1)
 
-    io = (["x", "u", "p"],)
-    functions = {
-        "rhs": ca.Function("rhs", [x, u, p], [xdot], *io, ["xdot"]),
-        "jac_x": ca.Function("jac_x", [x, u, p], [ca.jacobian(xdot, x)], *io, ["A"]),
-        "jac_u": ca.Function("jac_u", [x, u, p], [ca.jacobian(xdot, u)], *io, ["B"]),
-        "outputs": ca.Function("outputs", [x, u, p], [y], *io, ["y"]),
-        "mass_matrix": ca.Function("mass_matrix", [x, u, p], [f["mass_matrix"](xp, u_full, pp)], *io, ["M"]),
-        "forcing": ca.Function("forcing", [x, u, p], [ca.vertcat(f["forcing"](xp, u_full, pp), xd_dot)], *io, ["f"]),
-        "contact_forcing": ca.Function("contact_forcing", [x, u, p],
-                                       [ca.vertcat(f["contact_forcing"](xp, u_full, pp), xd_dot)], *io, ["f"]),
-        "input_positions": ca.Function("input_positions", [x, u, p],
-                                       [pick(f["input_positions"](xp, u_full, pp), 0.0)], *io, ["position"]),
-        "input_ratios": ca.Function("input_ratios", [x, u, p],
-                                    [pick(f["input_ratios"](xp, u_full, pp), 1.0)], *io, ["ratio"]),
-    }
+    functions = composed_functions(plant, x, u, p, plant_state=xp, plant_inputs=u_full, plant_params=pp,
+                                   extra_rates=xd_dot, extra_outputs=ca.vertcat(*[e for *_, e in outputs]),
+                                   select_inputs=pick)
     interface = Interface(
         states={**iface.states, **{n: port for n, port in d_states}},
         inputs={**{n: iface.inputs[n] for n in open_inputs}, **{n: port for n, port in extra_inputs}},

@@ -20,7 +20,7 @@ from camber.symbolic.errors import CamberError
 
 from .compiled import CompiledModel
 
-__all__ = ["find_compiler", "compile_function", "compile_shared"]
+__all__ = ["find_compiler", "compile_function", "compile_functions", "compile_shared"]
 
 
 def find_compiler() -> str:
@@ -67,6 +67,13 @@ def _library(functions: list[ca.Function], flags: str = "-O2") -> Path:
 def compile_function(f: ca.Function, flags: str = "-O2") -> ca.Function:
     """``f`` as native code (generated C, system compiler, cached), loaded with ``casadi.external``."""
     return ca.external(f.name(), str(_library([f], flags)))
+
+
+def compile_functions(functions: list[ca.Function], flags: str = "-O2") -> list[ca.Function]:
+    """``functions`` as native code from one shared library (generated C, system compiler,
+    cached by a hash of the code and flags), each loaded with ``casadi.external``."""
+    lib = str(_library(list(functions), flags))
+    return [ca.external(f.name(), lib) for f in functions]
 
 
 def compile_shared(cm: CompiledModel, *, flags: str = "-O2") -> CompiledModel:

@@ -52,6 +52,10 @@ class MinimumTimeLaneChange(Problem):
         "N": Option(100, "", "multiple-shooting intervals"),
         "substeps": Option(None, "", "RK4 steps per interval (default: within 0.8 x the model's largest stable "
                                      "step in straight running, at least 2)"),
+        "transcription": Option("multiple-shooting", "", "direct multiple shooting (RK4 substeps) or direct "
+                                                         "collocation (implicit: for stiff models)",
+                                choices=("multiple-shooting", "radau", "legendre")),
+        "degree": Option(3, "", "collocation points per interval"),
         "steer_limit": Option(0.5, "rad", "largest road-wheel steer angle (a handwheel: times its ratio)"),
         "steer_rate_limit": Option(1.0, "rad/s", "largest road-wheel steer rate"),
         "drive": Option("rear", "", "driven axle(s)", choices=("rear", "front", "all")),
@@ -61,6 +65,9 @@ class MinimumTimeLaneChange(Problem):
         "cone_margin": Option(0.01, "m", "clearance the corners keep from the cone lines at the grid nodes"),
         "widening": Option(None, "m", "widening d of the smooth section indicator (default max(0.5, V T / N))"),
         "max_iter": Option(1000, "", "IPOPT iteration limit"),
+        "derivatives": Option("structured", "", "how the NLP's Jacobian and Hessian are made: per interval in "
+                                               "CasADi's VM, the same compiled to C (cached), or CasADi's own",
+                              choices=("structured", "native", "casadi")),
         "dt": Option(5e-3, "s", "step of the driver simulation that makes the initial guess (rk4)"),
     }
     needs = (Need("state", ("position_x",), why="the cones are placed along x"),
@@ -79,7 +86,8 @@ class MinimumTimeLaneChange(Problem):
             direction=v["direction"], N=v["N"], substeps=v["substeps"], steer_limit=v["steer_limit"],
             steer_rate_limit=v["steer_rate_limit"], drive_torque_limit=v["drive_torque_limit"],
             brake_torque_limit=v["brake_torque_limit"], torque_rate_limit=v["torque_rate_limit"], drive=v["drive"],
-            widening=v["widening"], cone_margin=v["cone_margin"], guess_dt=v["dt"], max_iter=v["max_iter"])
+            widening=v["widening"], cone_margin=v["cone_margin"], guess_dt=v["dt"], max_iter=v["max_iter"],
+            derivatives=v["derivatives"], transcription=v["transcription"], degree=v["degree"])
 
     def run(self, cm, params=None, progress: Callable[[str], None] | None = None) -> ManeuverResult:
         """Pose, solve and replay the lane change on ``cm``.

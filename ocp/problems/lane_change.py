@@ -63,13 +63,15 @@ from camber.codegen.compiled import CompiledModel
 from camber.codegen.simulate import SimulationResult, simulate
 from camber.codegen.tracks import (Section, footprint_corners, gate_clearances, lane_center_path, lane_change_path,
                                    track_sections)
-from camber.ocp.synthesis import FreeTime, MultipleShooting, OptimalControl, Solution
+from camber.ocp.synthesis import Collocation, FreeTime, MultipleShooting, OptimalControl, Solution
+from camber.ocp.synthesis.problem import DERIVATIVES
 from camber.symbolic.errors import CamberError, one_of
 
 __all__ = ["LaneChangeSettings", "LaneChangeProblem", "LaneChangeSolution", "lane_change_problem",
            "driver_guess", "corner_expressions", "section_indicator", "cone_label", "DRIVES"]
 
 DRIVES = ("rear", "front", "all")
+TRANSCRIPTIONS = ("multiple-shooting", "radau", "legendre")
 #: IPOPT options of the problem (adaptive barrier: far fewer iterations on the cone constraints)
 SOLVER_DEFAULTS = {"ipopt.mu_strategy": "adaptive"}
 #: the smooth section indicator's steepness times its widening (sigma(20) = 1 - 2.1e-9)
@@ -109,7 +111,13 @@ class LaneChangeSettings:
         Footprint ahead of the front axle and behind the rear axle [m].
     direction : {'left', 'right'}
     N, substeps : int
-        Multiple-shooting intervals and RK4 steps per interval.
+        Grid intervals, and RK4 steps per interval (of the multiple shooting, and of the replay).
+    transcription : {'multiple-shooting', 'radau', 'legendre'}
+        Direct multiple shooting, or direct collocation at Radau IIA / Gauss-Legendre points
+        (``degree`` per interval): collocation is implicit, so a stiff model (wheel spin) needs no
+        RK4 substeps in the NLP.
+    degree : int
+        Collocation points per interval.
     steer_limit, steer_rate_limit : float
         Road-wheel steer angle [rad] and rate [rad/s] limits (a handwheel: times its ratio).
     drive_torque_limit, brake_torque_limit : float
@@ -135,6 +143,10 @@ class LaneChangeSettings:
         Further IPOPT options (``'ipopt.mu_strategy'`` ...), applied over camber's.
     expand : bool
         Expand the NLP to SX (faster iterations, slower build).
+    derivatives : {'structured', 'native', 'casadi'}
+        How the NLP's Jacobian and Hessian are made (:meth:`OptimalControl.solver`): ``'native'``
+        compiles them to C (cached; 3 times faster solves on the single track, the first build
+        compiles for about 15 s).
     """
 
     standard: str = "iso3888-1"
@@ -146,6 +158,8 @@ class LaneChangeSettings:
     direction: str = "left"
     N: int = 100
     substeps: int | None = None
+    transcription: str = "multiple-shooting"
+    degree: int = 3
     steer_limit: float = 0.5
     steer_rate_limit: float = 1.0
     drive_torque_limit: float = 2000.0
@@ -160,6 +174,7 @@ class LaneChangeSettings:
     max_iter: int = 1000
     solver_options: dict = field(default_factory=dict)
     expand: bool = True
+    derivatives: str = "structured"
 
     def __post_init__(self):
         if self.standard not in ("iso3888-1", "iso3888-2"):
@@ -168,6 +183,10 @@ class LaneChangeSettings:
             raise one_of("option 'direction'", self.direction, ("left", "right"), sort=False)
         if self.drive not in DRIVES:
             raise one_of("option 'drive'", self.drive, DRIVES, sort=False)
+        if self.transcription not in TRANSCRIPTIONS:
+            raise one_of("option 'transcription'", self.transcription, TRANSCRIPTIONS, sort=False)
+        if self.derivatives not in DERIVATIVES:
+            raise one_of("option 'derivatives'", self.derivatives, DERIVATIVES, sort=False)
         for name in ("speed", "vehicle_width", "steer_limit", "steer_rate_limit", "drive_torque_limit",
                      "brake_torque_limit", "torque_rate_limit", "guess_dt"):
             v = getattr(self, name)
@@ -181,7 +200,7 @@ class LaneChangeSettings:
             v = getattr(self, name)
             if v is not None and not (math.isfinite(v) and (v > 0 if name != "yawed_lane_margin" else v >= 0)):
                 raise CamberError(f"min-time lane change: option '{name}' must be a positive number, got {v!r}")
-        for name in ("N", "substeps", "max_iter"):
+        for name in ("N", "substeps", "max_iter", "degree"):
             v = getattr(self, name)
             if v is None and name == "substeps":       # chosen from the model's stability limit
                 continue
@@ -464,8 +483,10 @@ class LaneChangeProblem:
             ocp.subject_to(ocp.signal(right, f"section {sec.number} right") <= 0.0,
                            label=cone_label(sec.number, "right"))
         ocp.minimize(ocp.T)
-        ocp.method(MultipleShooting(N=s.N, substeps=s.substeps))
-        ocp.solver("ipopt", {"ipopt.max_iter": s.max_iter, **SOLVER_DEFAULTS, **s.solver_options}, expand=s.expand)
+        ocp.method(MultipleShooting(N=s.N, substeps=s.substeps) if s.transcription == "multiple-shooting"
+                   else Collocation(N=s.N, degree=s.degree, scheme=s.transcription))
+        ocp.solver("ipopt", {"ipopt.max_iter": s.max_iter, **SOLVER_DEFAULTS, **s.solver_options}, expand=s.expand,
+                   derivatives=s.derivatives)
         # the initial guess: the driver's states (by name, absolute time) and controls
         ocp.set_initial_from(guess)
         tg = T_guess * np.arange(s.N + 1) / s.N

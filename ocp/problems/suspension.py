@@ -48,6 +48,7 @@ import casadi as ca
 import numpy as np
 
 from camber.codegen.compiled import CompiledModel
+from camber.codegen.compose import composed_functions
 from camber.codegen.integrators import step_function
 from camber.codegen.simulate import SimulationResult, simulate
 from camber.symbolic.errors import CamberError
@@ -434,23 +435,7 @@ def feedback_loop(cm: CompiledModel, K: np.ndarray, states: Sequence[str], input
     for j, n in enumerate(inputs):
         ulist[plant.input_names.index(n)] = u[plant.input_names.index(n)] + fb[j]
     uf = ca.vertcat(*ulist)
-    f = plant.functions
-    xdot = ca.vertcat(f["rhs"](xp, uf, p), zdot)
-    y = f["outputs"](xp, uf, p)
-    io = (["x", "u", "p"],)
-    functions = {
-        "rhs": ca.Function("rhs", [x, u, p], [xdot], *io, ["xdot"]),
-        "jac_x": ca.Function("jac_x", [x, u, p], [ca.jacobian(xdot, x)], *io, ["A"]),
-        "jac_u": ca.Function("jac_u", [x, u, p], [ca.jacobian(xdot, u)], *io, ["B"]),
-        "outputs": ca.Function("outputs", [x, u, p], [y], *io, ["y"]),
-        "mass_matrix": ca.Function("mass_matrix", [x, u, p], [f["mass_matrix"](xp, uf, p)], *io, ["M"]),
-        "forcing": ca.Function("forcing", [x, u, p], [ca.vertcat(f["forcing"](xp, uf, p), zdot)], *io, ["f"]),
-        "contact_forcing": ca.Function("contact_forcing", [x, u, p],
-                                       [ca.vertcat(f["contact_forcing"](xp, uf, p), zdot)], *io, ["f"]),
-        "input_positions": ca.Function("input_positions", [x, u, p], [f["input_positions"](xp, uf, p)], *io,
-                                       ["position"]),
-        "input_ratios": ca.Function("input_ratios", [x, u, p], [f["input_ratios"](xp, uf, p)], *io, ["ratio"]),
-    }
+    functions = composed_functions(plant, x, u, p, plant_state=xp, plant_inputs=uf, plant_params=p, extra_rates=zdot)
     znames = [f"{label}_int_{s}" for s in integrals]
     iface = plant.interface
     interface = Interface(states={**iface.states, **{zn: Port("controller_state", unit=f"({plant.units.get(s, '')})*s",
@@ -745,6 +730,78 @@ class MpcResult:
     warm_starts: int
 
 
+@dataclass
+class MpcProblem:
+    """The receding-horizon OCP of :func:`run_mpc`, built once (its NLP re-solved every interval).
+
+    Attributes
+    ----------
+    ocp : OptimalControl        on the linear ride model (:func:`linear_model`)
+    forces : list               the actuator-force control signals
+    x_measured : Signal         NLP parameter: the measured ride deviation x(0)
+    force_now : list            NLP parameters: the forces applied now (F(0) = force_now; None
+                                when ``hold_force`` is False and F(0) is free)
+    disturbance : str           the linear model's a_x input (fixed, set per solve)
+    K, P : arrays               the LQR gain and cost-to-go of the same Q, R (P is the terminal cost)
+    build_time : float          [s]
+    """
+
+    ocp: object
+    forces: list
+    x_measured: object
+    force_now: list | None
+    disturbance: str
+    K: np.ndarray
+    P: np.ndarray
+    build_time: float
+
+
+def mpc_problem(cm: CompiledModel, rm: RideModel, *, interval: float = 0.02, N: int = 10, Q=None, R=None,
+                force_limit: float = 3000.0, rate_limit: float = 3.0e4, hold_force: bool = True) -> MpcProblem:
+    """The OCP each step of :func:`run_mpc` solves (see there); ``hold_force=False`` leaves F(0)
+    free (then, with limits that are not reached, the OCP is the LQR problem: its optimum is
+    ``J = x0' P x0`` with ``F = -K x``, up to the grid's discretisation error).
+
+    Parameters
+    ----------
+    interval : float
+        Grid step h [s] (the horizon is N h).
+    force_limit, rate_limit : float
+        [N], [N/s].
+    """
+    from camber.ocp.synthesis import MultipleShooting, OptimalControl
+
+    if not (interval > 0 and N >= 2 and force_limit > 0 and rate_limit > 0):
+        raise CamberError("run_mpc: interval, force_limit and rate_limit must be positive, N >= 2")
+    n, m = rm.A.shape[0], rm.B.shape[1]
+    Q = bryson_weights(cm, rm.states) if Q is None else np.asarray(Q, float)
+    R = np.eye(m) / 2000.0 ** 2 if R is None else np.asarray(R, float)
+    K, P = lqr(rm.A, rm.B, Q, R)
+    lin = linear_model(rm, cm)
+    t0 = time.perf_counter()
+    ocp = OptimalControl(lin, T=N * interval)
+    F = [ocp.control(a, scale=force_limit) for a in rm.inputs]
+    for j, s in enumerate(rm.states):
+        ocp.state(s, scale=float(1.0 / np.sqrt(Q[j, j])))
+    xq = ocp.parameter("x_measured", np.zeros(n))
+    uq = [ocp.parameter(f"F_now_{a}", 0.0) for a in rm.inputs] if hold_force else None
+    dist = lin.input_names[-1]
+    ocp.fix(dist, 0.0)
+    ocp.subject_to(ocp.at_t0(ocp.x) == xq, label="measured state")
+    for j, f_ in enumerate(F):
+        if hold_force:
+            ocp.subject_to(ocp.at_t0(f_) == uq[j], label=f"{f_.name} now")
+        ocp.subject_to(ocp.bounded(-force_limit, f_, force_limit), label=f"{f_.name} force limit")
+        ocp.subject_to(ocp.bounded(-rate_limit, ocp.rate(f_), rate_limit), label=f"{f_.name} rate limit")
+    xs, us = ocp.x.expr, ca.vertcat(*[f_.expr for f_ in F])
+    stage = ocp.signal(ca.bilin(ca.DM(Q), xs, xs) + ca.bilin(ca.DM(R), us, us), "stage cost")
+    xf = ocp.at_tf(ocp.x).expr
+    ocp.minimize(ocp.integral(stage) + ocp.signal(ca.bilin(ca.DM(P), xf, xf), "terminal cost"))
+    ocp.method(MultipleShooting(N=N, substeps=2))
+    ocp.build()
+    return MpcProblem(ocp, F, xq, uq, dist, K, P, time.perf_counter() - t0)
+
+
 def run_mpc(cm: CompiledModel, rm: RideModel, inputs: Mapping[str, Callable], duration: float, *,
             dt: float = 0.005, interval: float = 0.02, N: int = 10, Q=None, R=None, force_limit: float = 3000.0,
             rate_limit: float = 3.0e4, params=None, x0=None,
@@ -773,39 +830,14 @@ def run_mpc(cm: CompiledModel, rm: RideModel, inputs: Mapping[str, Callable], du
     x0 : array_like, optional
         Plant start state (default ``rm.x0``).
     """
-    from camber.ocp.synthesis import MultipleShooting, OptimalControl
-
     if not (interval > 0 and dt > 0 and duration > 0 and N >= 2 and force_limit > 0 and rate_limit > 0):
         raise CamberError("run_mpc: duration, dt, interval, force_limit and rate_limit must be positive, N >= 2")
     sub = int(round(interval / dt))
     if sub < 1 or abs(sub * dt - interval) > 1e-9 * interval:
         raise CamberError(f"run_mpc: interval {interval} s must be a multiple of dt {dt} s")
-    n, m = rm.A.shape[0], rm.B.shape[1]
-    Q = bryson_weights(cm, rm.states) if Q is None else np.asarray(Q, float)
-    R = np.eye(m) / 2000.0 ** 2 if R is None else np.asarray(R, float)
-    _, P = lqr(rm.A, rm.B, Q, R)
-    lin = linear_model(rm, cm)
-    t0 = time.perf_counter()
-    ocp = OptimalControl(lin, T=N * interval)
-    F = [ocp.control(a, scale=force_limit) for a in rm.inputs]
-    for j, s in enumerate(rm.states):
-        ocp.state(s, scale=float(1.0 / np.sqrt(Q[j, j])))
-    xq = ocp.parameter("x_measured", np.zeros(n))
-    uq = [ocp.parameter(f"F_now_{a}", 0.0) for a in rm.inputs]
-    dist = lin.input_names[-1]
-    ocp.fix(dist, 0.0)
-    ocp.subject_to(ocp.at_t0(ocp.x) == xq, label="measured state")
-    for f_, q_ in zip(F, uq):
-        ocp.subject_to(ocp.at_t0(f_) == q_, label=f"{f_.name} now")
-        ocp.subject_to(ocp.bounded(-force_limit, f_, force_limit), label=f"{f_.name} force limit")
-        ocp.subject_to(ocp.bounded(-rate_limit, ocp.rate(f_), rate_limit), label=f"{f_.name} rate limit")
-    xs, us = ocp.x.expr, ca.vertcat(*[f_.expr for f_ in F])
-    stage = ocp.signal(ca.bilin(ca.DM(Q), xs, xs) + ca.bilin(ca.DM(R), us, us), "stage cost")
-    xf = ocp.at_tf(ocp.x).expr
-    ocp.minimize(ocp.integral(stage) + ocp.signal(ca.bilin(ca.DM(P), xf, xf), "terminal cost"))
-    ocp.method(MultipleShooting(N=N, substeps=2))
-    ocp.build()
-    build = time.perf_counter() - t0
+    m = rm.B.shape[1]
+    mp = mpc_problem(cm, rm, interval=interval, N=N, Q=Q, R=R, force_limit=force_limit, rate_limit=rate_limit)
+    ocp, F, xq, uq, dist, build = mp.ocp, mp.forces, mp.x_measured, mp.force_now, mp.disturbance, mp.build_time
 
     p = np.array(cm.parameter_vector(params), float)
     x = np.array(rm.x0 if x0 is None else x0, float)

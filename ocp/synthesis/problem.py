@@ -40,6 +40,9 @@ from camber.symbolic.errors import CamberError, one_of
 
 from .signals import Constraint, FreeTime, Signal, _as_sx, _Item, _num, _Space
 
+#: how the NLP's derivatives are made (OptimalControl.solver)
+DERIVATIVES = ("casadi", "structured", "native")
+
 __all__ = ["OptimalControl", "FreeTime", "Signal", "Constraint"]
 
 
@@ -104,6 +107,7 @@ class OptimalControl:
         self.guesses: list[tuple] = []           # ('signal', name, kind, values) or ('from', source)
         self.transcription = None
         self.solver_name, self.solver_options, self.expand = "ipopt", {}, False
+        self.derivatives, self.threads = "structured", None
         self._built = None                       # (key, transcript) of the last build
 
     # --- declarations -------------------------------------------------------------------------------
@@ -345,17 +349,38 @@ class OptimalControl:
         self.transcription = transcription.copy()
         self._changed()
 
-    def solver(self, name: str = "ipopt", options: Mapping | None = None, expand: bool = False) -> None:
+    def solver(self, name: str = "ipopt", options: Mapping | None = None, expand: bool = False,
+               derivatives: str | None = None, threads: int | None = None) -> None:
         """The NLP solver and its options (CasADi nlpsol; IPOPT options as ``'ipopt.max_iter'``).
 
         Parameters
         ----------
         expand : bool
             Expand the NLP's MX graph to SX before solving (faster evaluation, slower build).
+        derivatives : {'structured', 'native', 'casadi'}, optional
+            How the constraint Jacobian and the Lagrangian Hessian are made
+            (:mod:`camber.ocp.synthesis.derivatives`); None keeps the current choice (at first
+            ``'structured'``): assembled from one interval's and one node's exact derivatives,
+            mapped over the grid with threads (``'structured'``); the same with those per-instance
+            functions compiled to native code and cached (``'native'``, needs a C compiler: the
+            first build of a model and grid compiles for seconds to a minute, later builds load
+            the cached library); CasADi's own derivatives of the whole NLP (``'casadi'``).
+        threads : int, optional
+            Threads of the structured evaluations (default: the machine's cores; None keeps the
+            current choice).
         """
         if name != "ipopt":
             raise one_of("solver", name, ("ipopt",))
+        if derivatives is not None and derivatives not in DERIVATIVES:
+            raise one_of("derivatives", derivatives, DERIVATIVES, sort=False)
+        if threads is not None and (isinstance(threads, bool) or not (isinstance(threads, (int, np.integer))
+                                                                      and threads >= 1)):
+            raise CamberError(f"threads: expected a positive integer, got {threads!r}")
         self.solver_name, self.solver_options, self.expand = name, dict(options or {}), bool(expand)
+        if derivatives is not None:
+            self.derivatives = derivatives
+        if threads is not None:
+            self.threads = int(threads)
         self._changed()
 
     # --- initial guess -------------------------------------------------------------------------------

@@ -35,6 +35,8 @@ import casadi as ca
 import numpy as np
 
 from camber.codegen.integrators import step_function
+
+from .derivatives import Instances
 from camber.symbolic.errors import CamberError, one_of
 
 __all__ = ["Transcription", "MultipleShooting", "Collocation", "Transcript", "COLLOCATION_SCHEMES"]
@@ -124,16 +126,23 @@ class MultipleShooting(Transcription):
                            ["x", "u0", "u1", "p", "h"], ["xf", "X"])
 
     def dynamics(self, ctx):
-        F = self.interval_function(ctx.model, ctx.p_folded).map(ctx.N)
-        xf, Xsub = F(ctx.X[:, :-1], ctx.U[:, :-1], ctx.U[:, 1:], ctx.p, ctx.h)
-        ctx.integrator_states = Xsub                                      # nx x (N M)
+        F1 = self.interval_function(ctx.model, ctx.p_folded)
+        F = F1.map(ctx.N)
+        args = [ctx.X[:, :-1], ctx.U[:, :-1], ctx.U[:, 1:], ctx.p, ctx.h]
+        ctx.integrator_states = F(*args)[1]                              # nx x (N M)
         M = self.substeps
         ctx.integrator_fractions = np.array([(k + (j + 1) / M) / ctx.N for k in range(ctx.N) for j in range(M)])
-        gap = (xf - ctx.X[:, 1:]) / ctx.sx_grid[:, 1:]                    # in units of each state's scale
+        # the gap of one interval, in units of each state's scale: (F(x_k, ...) - x_k+1) / s_x
+        x1 = ca.SX.sym("x1", ctx.nx)
+        sym = F1.sx_in()
+        gap1 = ca.Function("shooting_gap", sym + [x1], [(F1.call(sym)[0] - x1) / ca.DM(ctx.sx)],
+                           F1.name_in() + ["x1"], ["gap"])
+        inst = Instances(gap1, args + [ctx.X[:, 1:]], ctx.N)
+        gap = inst.evaluate()
         fr = np.tile(np.arange(1, ctx.N + 1) / ctx.N, (ctx.nx, 1))
         labels = np.array([[f"dynamics of '{n}'" for _ in range(ctx.N)] for n in ctx.model.state_names])
-        return [Block(ca.vec(gap), np.zeros(gap.numel()), np.zeros(gap.numel()), labels.ravel(order="F"),
-                      fr.ravel(order="F"), np.repeat(ctx.sx[:, None], ctx.N, 1).ravel(order="F"))]
+        return [Block(gap, np.zeros(gap.numel()), np.zeros(gap.numel()), labels.ravel(order="F"),
+                      fr.ravel(order="F"), np.repeat(ctx.sx[:, None], ctx.N, 1).ravel(order="F"), inst)]
 
     def integrals(self, ctx):
         L = ctx.integrand_on(ctx.X, ctx.U, ctx.tgrid)                    # nI x (N+1)
@@ -205,21 +214,32 @@ class Collocation(Transcription):
 
     def dynamics(self, ctx):
         d, N = self.degree, ctx.N
-        F = self.interval_function(ctx.model, ctx.p_folded).map(N)
-        eq, xf = F(ctx.X[:, :-1], ctx.extra, ctx.U[:, :-1], ctx.U[:, 1:], ctx.p, ctx.h)
+        F1 = self.interval_function(ctx.model, ctx.p_folded)
+        args = [ctx.X[:, :-1], ctx.extra, ctx.U[:, :-1], ctx.U[:, 1:], ctx.p, ctx.h]
         ctx.integrator_states = ctx.extra
         ctx.integrator_fractions = np.array([(k + t) / N for k in range(N) for t in self.tau])
         sxc = np.repeat(ctx.sx[:, None], N * d, 1)
-        eqs = eq / (ctx.h * ca.DM(sxc))                                   # x' residual over the state's scale
-        gap = (xf - ctx.X[:, 1:]) / ctx.sx_grid[:, 1:]
+        # one interval's residuals: x' over the state's scale, and the continuity gap
+        sym = F1.sx_in()
+        eq1, xf1 = F1.call(sym)
+        x1 = ca.SX.sym("x1", ctx.nx)
+        h1 = sym[5]
+        eq_f = ca.Function("collocation_residual", sym, [eq1 / (h1 * ca.DM(np.repeat(ctx.sx[:, None], d, 1)))],
+                           F1.name_in(), ["eq"])
+        gap_f = ca.Function("continuity_gap", sym + [x1], [(xf1 - x1) / ca.DM(ctx.sx)], F1.name_in() + ["x1"], ["gap"])
+        inst_c = Instances(eq_f, args, N)
+        inst_g = Instances(gap_f, args + [ctx.X[:, 1:]], N)
+        eqs = ca.reshape(inst_c.evaluate(), ctx.nx, N * d)
+        gap = ca.reshape(inst_g.evaluate(), ctx.nx, N)
         names = ctx.model.state_names
         lab_c = np.array([[f"collocation of '{n}'" for _ in range(N * d)] for n in names]).ravel(order="F")
         lab_g = np.array([[f"continuity of '{n}'" for _ in range(N)] for n in names]).ravel(order="F")
         fr_c = np.tile(ctx.integrator_fractions, (ctx.nx, 1)).ravel(order="F")
         fr_g = np.tile(np.arange(1, N + 1) / N, (ctx.nx, 1)).ravel(order="F")
-        return [Block(ca.vec(eqs), np.zeros(eqs.numel()), np.zeros(eqs.numel()), lab_c, fr_c, sxc.ravel(order="F")),
+        return [Block(ca.vec(eqs), np.zeros(eqs.numel()), np.zeros(eqs.numel()), lab_c, fr_c, sxc.ravel(order="F"),
+                      inst_c),
                 Block(ca.vec(gap), np.zeros(gap.numel()), np.zeros(gap.numel()), lab_g, fr_g,
-                      np.repeat(ctx.sx[:, None], N, 1).ravel(order="F"))]
+                      np.repeat(ctx.sx[:, None], N, 1).ravel(order="F"), inst_g)]
 
     def integrals(self, ctx):
         Upts, tpts = self._points(ctx)
@@ -283,6 +303,9 @@ class Block:
     labels: np.ndarray
     fractions: np.ndarray
     scale: np.ndarray
+    #: the block as one function repeated over the grid (g == instances.evaluate()), for the
+    #: structured derivatives of :mod:`camber.ocp.synthesis.derivatives`; None: a plain expression
+    instances: object = None
 
 
 class _Context:
@@ -412,16 +435,17 @@ class Transcript:
             e = ctx.fold(c.signal.expr)
             n = e.numel()
             if item.kind == "path":
-                G = ca.Function("path", S.path_symbols(), [e]).map(N + 1)(ctx.X, ctx.U, ctx.tgrid, *bargs)
+                inst = Instances(ca.Function("path", S.path_symbols(), [e]), [ctx.X, ctx.U, ctx.tgrid, *bargs], N + 1)
                 fr = np.tile(np.arange(N + 1) / N, (n, 1)).ravel(order="F")
-                blocks.append(Block(ca.vec(G), np.tile(c.lo, N + 1), np.tile(c.hi, N + 1), np.full(n * (N + 1), item.label,
-                                    dtype=object), fr, np.ones(n * (N + 1))))
+                blocks.append(Block(inst.evaluate(), np.tile(c.lo, N + 1), np.tile(c.hi, N + 1),
+                                    np.full(n * (N + 1), item.label, dtype=object), fr, np.ones(n * (N + 1)), inst))
             elif item.kind == "interval":
-                G = ca.Function("interval", S.interval_symbols(), [e]).map(N)(
-                    ctx.X[:, :-1], ctx.U[:, :-1], ctx.tgrid[:, :-1], ctx.X[:, 1:], ctx.U[:, 1:], ctx.tgrid[:, 1:], *bargs)
+                inst = Instances(ca.Function("interval", S.interval_symbols(), [e]),
+                                 [ctx.X[:, :-1], ctx.U[:, :-1], ctx.tgrid[:, :-1], ctx.X[:, 1:], ctx.U[:, 1:],
+                                  ctx.tgrid[:, 1:], *bargs], N)
                 fr = np.tile(np.arange(N) / N, (n, 1)).ravel(order="F")
-                blocks.append(Block(ca.vec(G), np.tile(c.lo, N), np.tile(c.hi, N), np.full(n * N, item.label, dtype=object),
-                                    fr, np.ones(n * N)))
+                blocks.append(Block(inst.evaluate(), np.tile(c.lo, N), np.tile(c.hi, N),
+                                    np.full(n * N, item.label, dtype=object), fr, np.ones(n * N), inst))
             else:
                 G = ca.Function("point", pt_syms, [e])(*bargs)
                 blocks.append(Block(G, c.lo, c.hi, np.full(n, item.label, dtype=object), np.full(n, _point_fraction(S, e)),
@@ -440,6 +464,18 @@ class Transcript:
         opts.update(ocp.solver_options)
         opts["expand"] = ocp.expand
         self.nlp = {"x": ctx.W, "p": ctx.P, "f": J, "g": g}
+        self.derivatives = None
+        if getattr(ocp, "derivatives", "casadi") != "casadi":
+            from .derivatives import structured_derivatives
+
+            nested = opts.get("ipopt", {}) if isinstance(opts.get("ipopt"), dict) else {}
+            quasi_newton = str(opts.get("ipopt.hessian_approximation",
+                                        nested.get("hessian_approximation", "exact"))) == "limited-memory"
+            self.derivatives = structured_derivatives(ctx.W, ctx.P, blocks, J, hessian=not quasi_newton,
+                                                      native=ocp.derivatives == "native", threads=ocp.threads)
+            opts["jac_g"] = self.derivatives.jac_g
+            if self.derivatives.hess_lag is not None:
+                opts["hess_lag"] = self.derivatives.hess_lag
         self.options = opts
         try:
             self.solver = ca.nlpsol("ocp", ocp.solver_name, self.nlp, opts)

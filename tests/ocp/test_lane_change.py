@@ -129,9 +129,9 @@ def test_magic_formula_axle_tyres_inside_every_cone():
 
 def test_a_vehicle_too_wide_for_the_entry_gate_names_the_cone(linear):
     """A 2.25 m footprint in lanes laid out for 1.8 m: section 1 is 1.1 * 1.8 + 0.25 = 2.23 m wide."""
-    prob = lane_change_problem(linear, N=30, vehicle_width=2.25, lane_width_for=1.8, max_iter=150)
-    with pytest.raises(SolveFailed, match=r"most violated: 'cone lane of section 1, (left|right)' at t = [0-9.]+ s "
-                                          r"by [0-9.e-]+") as exc:
+    prob = lane_change_problem(linear, N=30, vehicle_width=2.25, lane_width_for=1.8, max_iter=1500)
+    with pytest.raises(SolveFailed, match=r"IPOPT Infeasible_Problem_Detected after [0-9]+ iterations; most violated: "
+                                          r"'cone lane of section 1, (left|right)' at t = [0-9.]+ s by [0-9.e-]+") as exc:
         prob.solve()
     assert "\n" not in str(exc.value) and isinstance(exc.value, CamberError)
     worst = exc.value.last.violations()[0]

@@ -189,3 +189,30 @@ def test_bad_input_is_a_one_line_error_naming_it(models):
         problem("active-suspension").solve(compiled("single_track", tyre_model="linear")[0])
     with pytest.raises(CamberError, match="mpc_interval"):
         problem("active-suspension", mpc_interval=-1.0).solve(models["passive"])
+
+
+def test_mpc_with_limits_that_do_not_bind_is_the_lqr(models):
+    """With F(0) free and limits far away, the MPC's OCP (stage cost x'Qx + F'RF, terminal cost x'Px
+    with P the ARE solution) is the infinite-horizon LQR problem: its optimum is J = x0' P x0 and
+    F(0) = -K x0.  The grid's errors: J second order in h (trapezoid, piecewise-linear F), the node
+    value F(0) first order."""
+    cm = models["passive"]
+    rm = S.ride_model(cm, 60 / 3.6)
+    Q = S.bryson_weights(cm, rm.states)
+    R = np.eye(len(rm.inputs)) / 300.0 ** 2           # a closed loop the grids resolve (|lambda| <= 75 1/s)
+    x0 = 0.3 / np.sqrt(np.diag(Q)) * np.where(np.arange(len(rm.states)) % 2 == 0, 1.0, -1.0)
+    errors = []
+    for h in (0.004, 0.002):
+        mp = S.mpc_problem(cm, rm, interval=h, N=int(round(0.24 / h)), R=R, force_limit=1e7, rate_limit=1e9,
+                           hold_force=False)
+        mp.ocp.set_value(mp.x_measured, x0)
+        mp.ocp.set_value(mp.disturbance, 0.0)
+        sol = mp.ocp.solve()
+        J, J_lqr = float(sol.stats["objective"]), float(x0 @ mp.P @ x0)
+        F0 = np.array([sol.sample(f)[1][0] for f in mp.forces])
+        F_lqr = -mp.K @ x0
+        errors.append((abs(J - J_lqr) / J_lqr, np.linalg.norm(F0 - F_lqr) / np.linalg.norm(F_lqr)))
+    (eJ1, eF1), (eJ2, eF2) = errors
+    assert eJ1 < 3e-4 and eJ2 < 1e-4
+    assert 3.5 < eJ1 / eJ2 < 4.6                     # second order
+    assert eF1 < 0.04 and 1.7 < eF1 / eF2 < 2.3      # first order
