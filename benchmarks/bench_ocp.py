@@ -40,13 +40,16 @@ guess; rockit: posing, then transcription + solver creation, i.e. its first ``so
 median of the later ones), solve time (the wall time of the solver call: camber's ``nlpsol`` call,
 rockit's ``solve()`` once transcribed; median of ``--repeats`` solves from the same start, rockit
 solving once more first), iterations, objective.  Also the same problem on
-Maalej's Model A (``maalej_a``, MF 6.1), camber only, one solve with an IPOPT wall-time limit, on
-request (``--model-a``): its wheel-spin modes need 21 RK4 substeps per interval at N = 50, and the
-NLP expanded to SX exceeded 24 GB of memory, so that run is built without ``expand``.  Ends with one line of JSON: ``ratio`` = rockit solve time / camber solve time.
+Maalej's Model A (``maalej_a``, MF 6.1, 24 states), camber only, one solve with an IPOPT wall-time
+limit, on request (``--model-a``).  Its wheel-spin modes are stiff: multiple shooting needs 21 RK4
+substeps per interval at N = 50 (one interval's Hessian is then 50 million instructions, and the
+NLP expanded to SX exceeded 24 GB), so Model A runs on Radau collocation (degree 3, implicit, one
+model evaluation per collocation point) with structured derivatives in the VM (its per-interval
+functions exceed the native-code limit); the replay integrates the inputs with the stable RK4 substeps.  Ends with one line of JSON: ``ratio`` = rockit solve time / camber solve time.
 
 Usage::
 
-    python benchmarks/bench_ocp.py [--N 50] [--repeats 3] [--no-constant] [--model-a] [--model-a-limit 150]
+    python benchmarks/bench_ocp.py [--N 50] [--repeats 3] [--no-constant] [--model-a] [--model-a-limit 600]
 """
 
 from __future__ import annotations
@@ -73,14 +76,14 @@ IPOPT = {"ipopt.hessian_approximation": "exact", "ipopt.linear_solver": "mumps",
 
 
 def camber_problem(cm, N: int, substeps: int | None, extra: dict | None = None, expand: bool = True,
-                   fold: bool = True, derivatives: str = "native"):
+                   fold: bool = True, derivatives: str = "native", transcription: str = "multiple-shooting"):
     """The lane change posed by camber; returns (problem, setup seconds)."""
     from camber.ocp.problems.lane_change import LaneChangeSettings, lane_change_problem
 
     s = time.perf_counter()
     prob = lane_change_problem(cm, LaneChangeSettings(N=N, substeps=substeps, cone_margin=cone_margin_for(N),
                                                       solver_options={**IPOPT, **(extra or {})}, expand=expand,
-                                                      derivatives=derivatives))
+                                                      derivatives=derivatives, transcription=transcription))
     prob.ocp.fold_parameters = fold          # the model parameters as numbers in the NLP (before any build)
     return prob, time.perf_counter() - s
 
@@ -199,7 +202,7 @@ def main() -> None:
                          "more than 24 GB, so it is built without expand: slow, not part of the default run)")
     ap.add_argument("--variants", nargs="*", default=["structured", "casadi"],
                     help="camber's derivatives in CasADi's VM to time as well (structured, casadi)")
-    ap.add_argument("--model-a-limit", type=float, default=150.0, help="IPOPT wall-time limit [s] of Model A")
+    ap.add_argument("--model-a-limit", type=float, default=600.0, help="IPOPT wall-time limit [s] of Model A")
     args = ap.parse_args()
 
     import camber
@@ -306,22 +309,34 @@ def main() -> None:
             t = time.perf_counter()
             cma, hit = camber.compiled("maalej_a")
             print(f"\nmaalej_a: {'from the cache' if hit else 'derived and compiled'} in {time.perf_counter() - t:.1f} s")
+            # Radau collocation: implicit, so the stiff wheel-spin modes need no RK4 substeps in the NLP
             pa, t_setup_a = camber_problem(cma, args.N, None, {"ipopt.max_wall_time": args.model_a_limit},
-                                          expand=False)
+                                          derivatives="structured", transcription="radau")
             t = time.perf_counter()
             tra = pa.ocp.build()
             t_build_a = time.perf_counter() - t
+            rep_a, worst_a = float("nan"), ""
             try:
-                sol_a = pa.ocp.solve()
-                st_a = sol_a.stats
+                out_a = pa.solve()
+                st_a = out_a.solution.stats
+                rep_a = out_a.replay_error
+                diffs = {n: float(np.max(np.abs(out_a.replay[n][::pa.settings.substeps] - out_a.solution.states[n])))
+                         for n in cma.state_names}
+                worst_a = max(diffs, key=diffs.get)
+                passed_a = out_a.passed
             except SolveFailed as exc:
                 st_a = exc.last.stats                       # e.g. the wall-time limit: the last iterate
-            print(f"maalej_a: setup {t_setup_a:.1f} s, {pa.settings.substeps} RK4 substeps, NLP {tra.nw} variables, "
-                  f"{tra.ng} constraints; build {t_build_a:.1f} s, solve {st_a['solve_time']:.1f} s, "
-                  f"{st_a['iterations']} iterations, T = {st_a['objective']:.6f} s ({st_a['status']})")
+                passed_a = False
+            print(f"maalej_a: setup {t_setup_a:.1f} s (driver guess {pa.guess.time:.3f} s), Radau collocation N = "
+                  f"{args.N} degree 3, NLP {tra.nw} variables, {tra.ng} constraints; build {t_build_a:.1f} s, solve "
+                  f"{st_a['solve_time']:.1f} s, {st_a['iterations']} iterations, T = {st_a['objective']:.6f} s "
+                  f"({st_a['status']}); replay ({pa.settings.substeps} RK4 steps per interval) differs by "
+                  f"{rep_a:.3g} at most (in {worst_a or '-'}), every cone cleared on the replay: {passed_a}")
             out.update({"model_a_s": round(float(st_a["solve_time"]), 2), "model_a_iterations": int(st_a["iterations"]),
                         "model_a_objective": float(st_a["objective"]), "model_a_status": st_a["status"],
-                        "model_a_build_s": round(t_build_a, 2), "model_a_substeps": pa.settings.substeps})
+                        "model_a_build_s": round(t_build_a, 2), "model_a_driver_time": pa.guess.time,
+                        "model_a_replay_error": rep_a, "model_a_replay_worst_state": worst_a,
+                        "model_a_passed": bool(passed_a)})
         print(json.dumps(out))
     finally:
         if _TMP_CACHE is not None:

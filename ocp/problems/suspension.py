@@ -861,7 +861,7 @@ def run_mpc(cm: CompiledModel, rm: RideModel, inputs: Mapping[str, Callable], du
         for q_, v in zip(uq, u_now):
             ocp.set_value(q_, float(v))
         ocp.set_value(dist, a_x)
-        ocp.guesses.clear()
+        ocp.clear_initial()
         if prev is not None:
             ocp.set_initial_from(prev)
         sol = ocp.solve()

@@ -526,7 +526,7 @@ class RecedingHorizon:
         M = tp.substeps
         for k in range(n_steps):
             tp.start(x, u)
-            ocp.guesses.clear()                 # one guess per solve (the list would grow every step)
+            ocp.clear_initial()                 # one guess per solve (the list would grow every step)
             if prev is not None:
                 ocp.set_initial_from(shift_solution(prev))
             elif guess is not None:

@@ -415,6 +415,13 @@ class OptimalControl:
             raise CamberError(f"set_initial_from: expected a SimulationResult or a solution, got {type(source).__name__}")
         self.guesses.append(("from", None, source))
 
+    def clear_initial(self) -> None:
+        """Forget every initial guess given so far: the next solve starts from the defaults (states
+        fixed at t0 held there, the others and the controls 0, clipped to their bounds) or from
+        what is given after this call.  A receding-horizon loop calls it before giving each solve
+        its warm start (the guesses would otherwise accumulate)."""
+        self.guesses.clear()
+
     # --- solve ---------------------------------------------------------------------------------------
     def build(self):
         """Transcribe the problem into an NLP (cached until the problem changes); returns the transcript."""

@@ -13,16 +13,11 @@ import math
 import casadi as ca
 import numpy as np
 import pytest
-import sympy as sp
 
 import camber.ocp.synthesis.derivatives as derivatives_module
-from camber.codegen.compiled import compile_model
 from camber.ocp.synthesis import Collocation, FreeTime, MultipleShooting, OptimalControl
 from camber.ocp.synthesis.derivatives import check_derivatives
-from camber.symbolic import Model
 from camber.symbolic.errors import CamberError
-from camber.symbolic.interface import Interface, Port
-from camber.symbolic.parameters import ParameterSet
 
 TOL = 1e-10
 R = 50.0
@@ -31,29 +26,6 @@ T_STAR = 2.0 * math.sqrt(D / A_MAX)
 METHODS = [MultipleShooting(N=6, substeps=2), Collocation(N=6, degree=3, scheme="radau"),
            Collocation(N=5, degree=2, scheme="legendre")]
 POINT_LABELS = ("end x", "end speed")
-
-
-@pytest.fixture(scope="module")
-def point_mass():
-    """x' = v, v' = a."""
-    x, v, a = sp.symbols("x v a", real=True)
-    iface = Interface(states={"x": Port("position_x"), "v": Port("longitudinal_speed")},
-                      inputs={"a": Port("other", unit="m/s^2", description="acceleration")},
-                      outputs={"acc": Port("longitudinal_acceleration")})
-    return compile_model(Model("point_mass", [x], [v], sp.Matrix([v]), sp.Matrix([[1.0]]), sp.Matrix([a]), [a],
-                               ParameterSet("none", []), {"acc": a}, {}, "newton-euler", interface=iface))
-
-
-@pytest.fixture(scope="module")
-def polar_mass():
-    """A planar point mass in polar coordinates (r, theta): nonlinear dynamics, nonzero Hessians."""
-    r, th, vr, w, ar, at = sp.symbols("r theta v_r omega a_r a_t", real=True)
-    iface = Interface(states={"theta": Port("heading")},
-                      inputs={"a_r": Port("other", unit="m/s^2", description="radial acceleration"),
-                              "a_t": Port("other", unit="m/s^2", description="tangential acceleration")}, outputs={})
-    return compile_model(Model("polar_mass", [r, th], [vr, w], sp.Matrix([vr, w]), sp.diag(1, r ** 2),
-                               sp.Matrix([r * w ** 2 + ar, -2 * r * vr * w + r * at]), [ar, at],
-                               ParameterSet("none", []), {}, {}, "lagrange", interface=iface))
 
 
 @pytest.fixture(scope="module")

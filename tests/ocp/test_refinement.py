@@ -15,30 +15,14 @@ import math
 
 import numpy as np
 import pytest
-import sympy as sp
 
-from camber.codegen.compiled import compile_model
 from camber.ocp.synthesis import (Collocation, FreeTime, GridConvergence, MultipleShooting, OptimalControl,
                                   SolveFailed, grid_convergence, observed_order, richardson)
-from camber.symbolic import Model
 from camber.symbolic.errors import CamberError
-from camber.symbolic.interface import Interface, Port
-from camber.symbolic.parameters import ParameterSet
 
 D, A_MAX = 10.0, 1.0
 T_STAR = 2.0 * math.sqrt(D / A_MAX)
 T_LQ = 2.0
-
-
-@pytest.fixture(scope="module")
-def point_mass():
-    """x' = v, v' = a."""
-    x, v, a = sp.symbols("x v a", real=True)
-    iface = Interface(states={"x": Port("position_x"), "v": Port("longitudinal_speed")},
-                      inputs={"a": Port("other", unit="m/s^2", description="acceleration")},
-                      outputs={"acc": Port("longitudinal_acceleration")})
-    return compile_model(Model("point_mass", [x], [v], sp.Matrix([v]), sp.Matrix([[1.0]]), sp.Matrix([a]), [a],
-                               ParameterSet("none", []), {"acc": a}, {}, "newton-euler", interface=iface))
 
 
 def rest_to_rest(cm, method, T=FreeTime(3.0), distance=D):

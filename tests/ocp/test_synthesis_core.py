@@ -14,14 +14,10 @@ import math
 
 import numpy as np
 import pytest
-import sympy as sp
 
-from camber.codegen.compiled import compile_model
 from camber.ocp.synthesis import Collocation, FreeTime, MultipleShooting, OptimalControl, SolveFailed
 from camber.symbolic import Model
 from camber.symbolic.errors import CamberError
-from camber.symbolic.interface import Interface, Port
-from camber.symbolic.parameters import ParameterSet
 
 D, A_MAX = 10.0, 1.0
 T_STAR = 2.0 * math.sqrt(D / A_MAX)
@@ -29,30 +25,6 @@ MU, G, R = 0.9, 9.81, 50.0
 V_ARC = math.sqrt(MU * G * R)
 METHODS = [MultipleShooting(N=40, substeps=4), Collocation(N=40, degree=3, scheme="radau"),
            Collocation(N=40, degree=3, scheme="legendre")]
-
-
-@pytest.fixture(scope="module")
-def point_mass():
-    """x' = v, v' = a."""
-    x, v, a = sp.symbols("x v a", real=True)
-    iface = Interface(states={"x": Port("position_x"), "v": Port("longitudinal_speed")},
-                      inputs={"a": Port("other", unit="m/s^2", description="acceleration")},
-                      outputs={"acc": Port("longitudinal_acceleration")})
-    return compile_model(Model("point_mass", [x], [v], sp.Matrix([v]), sp.Matrix([[1.0]]), sp.Matrix([a]), [a],
-                               ParameterSet("none", []), {"acc": a}, {}, "newton-euler", interface=iface))
-
-
-@pytest.fixture(scope="module")
-def polar_mass():
-    """A planar point mass in polar coordinates (r, theta): Lagrange's equations with M = diag(1, r^2),
-    r'' = r theta'^2 + a_r, r^2 theta'' = -2 r r' theta' + r a_t (a_r radial, a_t tangential)."""
-    r, th, vr, w, ar, at = sp.symbols("r theta v_r omega a_r a_t", real=True)
-    iface = Interface(states={"theta": Port("heading")},
-                      inputs={"a_r": Port("other", unit="m/s^2", description="radial acceleration"),
-                              "a_t": Port("other", unit="m/s^2", description="tangential acceleration")}, outputs={})
-    return compile_model(Model("polar_mass", [r, th], [vr, w], sp.Matrix([vr, w]), sp.diag(1, r ** 2),
-                               sp.Matrix([r * w ** 2 + ar, -2 * r * vr * w + r * at]), [ar, at],
-                               ParameterSet("none", []), {}, {}, "lagrange", interface=iface))
 
 
 def rest_to_rest(cm, method, T=FreeTime(3.0), distance=D):
@@ -225,3 +197,14 @@ def test_folded_model_parameters_match_nlp_parameters():
     c = free.solve()
     assert c.stats["build_time"] == b.stats["build_time"]                  # not rebuilt
     assert c.p[cm.parameter_names.index("m")] == 1.5 * m and c.T > 1.2 * b.T
+
+
+def test_clear_initial_forgets_the_guesses(point_mass):
+    ocp, a, _ = rest_to_rest(point_mass, MultipleShooting(N=10, substeps=1))
+    tr = ocp.build()
+    w_default = tr.initial_guess(ocp)[0].copy()
+    ocp.set_initial(a, 0.7)
+    w_given = tr.initial_guess(ocp)[0]
+    assert not np.allclose(w_given, w_default)
+    ocp.clear_initial()
+    assert ocp.guesses == [] and np.array_equal(tr.initial_guess(ocp)[0], w_default)
