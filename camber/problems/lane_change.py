@@ -30,7 +30,8 @@ class MinimumTimeLaneChange(Problem):
 
     Metrics (SI): ``objective`` = ``minimum_time`` [s] (front of the footprint on the entry line
     at t = 0 to its rear past the last exit line), ``status``, ``iterations``, ``solve_time``,
-    ``build_time``, ``replay_error``, ``driver_time`` (the driver's run, the initial guess),
+    ``build_time``, ``derivatives`` and ``compile_time`` (of native derivatives; 0 from the cache),
+    ``replay_error``, ``driver_time`` (the driver's run, the initial guess),
     ``exit_speed``, ``peak_lateral_acceleration``, ``peak_steer_angle`` (road wheel),
     ``peak_steer_rate``, ``peak_drive_torque`` / ``peak_brake_torque`` (sums), clearances per
     section and side on the replay; runs ``ocp``, ``replay`` and ``driver``.
@@ -135,13 +136,14 @@ class MinimumTimeLaneChange(Problem):
                    "min_clearance_ocp": float(out.min_clearance_ocp),
                    "min_clearance_replay": float(out.min_clearance_replay),
                    "widening": float(g["widening"]), "n_variables": st["n_variables"],
-                   "n_constraints": st["n_constraints"]}
+                   "n_constraints": st["n_constraints"], "derivatives": st["derivatives"],
+                   "compile_time": float(st["compile_time"])}
         units = {"objective": "s", "status": "", "iterations": "", "solve_time": "s", "build_time": "s",
                  "replay_error": "SI", "passed": "", "minimum_time": "s", "driver_time": "s", "driver_passed": "",
                  "time_saved": "s", "entry_speed": "m/s", "exit_speed": "m/s", "peak_steer_angle": "rad",
                  "peak_steer_rate": "rad/s", "peak_drive_torque": "N*m", "peak_brake_torque": "N*m",
                  "min_clearance_ocp": "m", "min_clearance_replay": "m", "widening": "m", "n_variables": "",
-                 "n_constraints": ""}
+                 "n_constraints": "", "derivatives": "", "compile_time": "s"}
         for role, key in (("lateral_acceleration", "peak_lateral_acceleration"),
                           ("longitudinal_acceleration", "peak_longitudinal_acceleration")):
             if has_signal(cm, "output", role):

@@ -465,7 +465,8 @@ class Transcript:
         opts["expand"] = ocp.expand
         self.nlp = {"x": ctx.W, "p": ctx.P, "f": J, "g": g}
         self.derivatives = None
-        if getattr(ocp, "derivatives", "casadi") != "casadi":
+        self.derivatives_kind = getattr(ocp, "derivatives", "casadi")
+        if self.derivatives_kind != "casadi":
             from .derivatives import structured_derivatives
 
             nested = opts.get("ipopt", {}) if isinstance(opts.get("ipopt"), dict) else {}
@@ -643,7 +644,9 @@ class Transcript:
                  "iterations": int(st.get("iter_count", -1)), "solve_time": solve_time,
                  "build_time": self.build_time, "objective": float(r["f"]), "n_variables": self.nw,
                  "n_constraints": self.ng, "method": self.method.describe(),
-                 "warm_start": lam_x is not None}
+                 "warm_start": lam_x is not None,
+                 "derivatives": self.derivatives_kind,
+                 "compile_time": 0.0 if self.derivatives is None else self.derivatives.compile_time}
         sol = Solution(ocp, self, np.array(r["x"]).ravel(), P, np.array(r["lam_x"]).ravel(),
                        np.array(r["lam_g"]).ravel(), np.array(r["g"]).ravel(), stats)
         if not stats["success"]:
