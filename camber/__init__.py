@@ -13,6 +13,7 @@ README and ``docs/`` hold complete, tested examples)::
     test = camber.maneuver("iso3888-1", speed=80 / 3.6).run(cm)   # a standard test and its metrics
     result = camber.fit("rig.csv", model="mf61", start="mf61_example.tir", out="fitted.tir")
     table = camber.suspension_derivatives("sedan")      # Maalej's suspension derivatives
+    est = camber.identify("vehicle-handling", ["step.csv"], model=cm, estimate="C_f,C_r")   # identification
 """
 
 from __future__ import annotations
@@ -41,6 +42,8 @@ _EXPORTS = {
     "maneuver_names": "camber.maneuvers",
     "problem": "camber.problems",
     "problem_names": "camber.problems",
+    "identify": "camber.identification",
+    "identification_names": "camber.identification",
     "maneuver_inputs": "camber.maneuvers",
     "MANEUVERS": "camber.maneuvers",
     "initial_state": "camber.maneuvers",

@@ -314,6 +314,38 @@ def cmd_optimize(args) -> int:
     return 0
 
 
+def cmd_identify(args) -> int:
+    from camber.identification import identification_class
+    from camber.models import model_names
+    from camber.symbolic.errors import one_of
+
+    cls = identification_class(args.problem)
+    options = _maneuver_options(getattr(args, "problem_option", None), "--problem-option")
+    ident = cls(**options)
+    data = [Path(d) for d in args.data]
+    for d in data:
+        if not d.is_file():
+            raise CamberError(f"--data: {d}: no such file")
+    cm, params = None, None
+    if args.model is not None:
+        if args.model not in model_names():
+            raise one_of("model", args.model, model_names())
+        cm, hit, vector = _compiled_with_overrides(args)
+        params = dict(zip(cm.parameter_names, (float(v) for v in vector)))
+    elif cls.needs_model:
+        raise CamberError(f"identification '{cls.name}' needs --model (camber models lists them)")
+    out = Path(args.out)
+    _outputs_free(out, ["summary.txt", "metrics.json", "estimates.csv"], args.force)
+    _progress(f"identifying '{ident.name}'" + (f" on {cm.name}" if cm is not None else ""))
+    result = ident.run(data, cm, params, progress=_progress)
+    _outputs_free(out, result.files(), args.force)
+    files = result.save(out, force=args.force)
+    print(f"identification '{ident.name}': {ident.description}")
+    print(result.summary())
+    print("wrote " + ", ".join(str(f) for f in files))
+    return 0
+
+
 def cmd_stability(args) -> int:
     from camber.codegen.integrators import stability
     from camber.models import compiled, model_names
@@ -711,6 +743,24 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", required=True, help="output directory")
     s.add_argument("--force", action="store_true", help="overwrite existing output")
     s.set_defaults(func=cmd_optimize)
+
+    from camber.identification import identification_names
+
+    s = sub.add_parser("identify", help="identify parameters from measurements; write estimates, metrics, plots")
+    s.add_argument("problem", help="one of: " + ", ".join(identification_names()))
+    s.add_argument("--data", action="append", default=[], required=True, metavar="FILE.csv",
+                   help="measured data (a run or a sweep per file); repeatable")
+    s.add_argument("--model", help="the model whose parameters are identified (vehicle-handling)")
+    s.add_argument("--problem-option", action="append", default=[], metavar="NAME=VALUE",
+                   help="set one option, e.g. --problem-option estimate=C_f,C_r; repeatable")
+    s.add_argument("--params", help="parameter set (TOML) replacing the bundled one")
+    s.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="override one parameter (SI value); repeatable")
+    s.add_argument("--method", help="equation formulation: lagrange or newton-euler (default: the model's own)")
+    _add_model_arguments(s)
+    s.add_argument("--out", required=True, help="output directory")
+    s.add_argument("--force", action="store_true", help="overwrite existing output")
+    s.set_defaults(func=cmd_identify)
 
     tire = sub.add_parser("tire", help="tyre models: evaluate a .tir file on a grid, or plot it")
     tsub = tire.add_subparsers(dest="tire_command", metavar="SUBCOMMAND", parser_class=_Parser)

@@ -171,6 +171,9 @@ class ManeuverResult:
         The test's verdict where the standard defines one.
     notes : list of str
         What the reader should know (e.g. a speed search's bracket).
+    documents : dict
+        ``{file name: text}``: further files written as they are (e.g. an identification's
+        estimates with their names, a derivative table in the format its reader takes).
     """
 
     maneuver: str
@@ -183,6 +186,7 @@ class ManeuverResult:
     figures: list = field(default_factory=list)
     passed: bool | None = None
     notes: list = field(default_factory=list)
+    documents: dict = field(default_factory=dict)
 
     def __getitem__(self, name: str):
         if name not in self.metrics:
@@ -217,7 +221,7 @@ class ManeuverResult:
         """The file names :meth:`save` writes."""
         single = len(self.runs) == 1
         names = ["simulation.csv"] if single else [f"{k}.csv" for k in self.runs]
-        names += [f"{k}.csv" for k in self.tables] + ["metrics.json", "summary.txt"]
+        names += [f"{k}.csv" for k in self.tables] + list(self.documents) + ["metrics.json", "summary.txt"]
         return names + [f"{stem}.png" for stem, _ in self.figures]
 
     def write_tables(self, directory) -> list[Path]:
@@ -247,6 +251,9 @@ class ManeuverResult:
             for k, res in self.runs.items():
                 res.to_csv(work / ("simulation.csv" if single else f"{k}.csv"), force=True)
             self.write_tables(work)
+            for name, text in self.documents.items():
+                with atomic_write(work / name, force=True) as fh:
+                    fh.write(text)
             with atomic_write(work / "metrics.json", force=True) as fh:
                 fh.write(self.to_json() + "\n")
             with atomic_write(work / "summary.txt", force=True) as fh:
@@ -273,9 +280,11 @@ class Maneuver:
     standard: ClassVar[str] = ""
     options: ClassVar[Mapping[str, Option]] = {}
     needs: ClassVar[tuple] = ()
+    #: what the errors call it ("manoeuvre 'iso4138': unknown option ...")
+    kind: ClassVar[str] = "manoeuvre"
 
     def __init__(self, **options):
-        context = f"manoeuvre '{self.name}'"
+        context = f"{self.kind} '{self.name}'"
         values = {}
         for k, v in options.items():
             key = k.replace("-", "_")
@@ -298,7 +307,7 @@ class Maneuver:
         """Refuse (one-line CamberError) a model lacking a role this manoeuvre needs."""
         for need in self.needs:
             if not need.satisfied(cm):
-                raise CamberError(f"manoeuvre '{self.name}' needs {need.text()}; model '{cm.name}' has none "
+                raise CamberError(f"{self.kind} '{self.name}' needs {need.text()}; model '{cm.name}' has none "
                                   f"(its inputs: {cm.interface.summary('input') or 'none'})")
 
     def run(self, cm, params=None, progress: Callable[[str], None] | None = None) -> ManeuverResult:

@@ -28,6 +28,8 @@ class Problem(Maneuver):
     ``replay_error``).  :meth:`solve` is the same call under the name a user expects.
     """
 
+    kind = "problem"
+
     def solve(self, cm, params=None, progress=None) -> ManeuverResult:
         """Pose, solve and replay the problem on ``cm`` (see :meth:`run`)."""
         return self.run(cm, params, progress)
