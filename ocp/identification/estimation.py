@@ -20,6 +20,11 @@ right-hand side's and the outputs' Jacobians) a measured signal or a state that 
 out (on a flat road: the earth position X, Y and the heading of a vehicle); they would be free
 directions of the problem that no data fix.
 
+Steady runs (``steady=True`` or a run's ``"steady"`` key; constant inputs): one state vector per
+run on the equilibrium ``F(x, u, p) = 0`` of the retained states replaces the shooting nodes and
+predicts every sample; the state then depends on theta only (no free initial state), which keeps
+weakly observed initial-state directions (stiff wheel spins on a steady circle) out of the problem.
+
 Solved with CasADi ``nlpsol`` IPOPT, Gauss-Newton Hessian ``J' J`` by default (the natural
 Hessian of a least-squares objective: exact at zero residual, positive semi-definite) or the exact
 Hessian of the Lagrangian.
@@ -58,8 +63,6 @@ from typing import Mapping, Sequence
 
 import casadi as ca
 import numpy as np
-import scipy.sparse as sps
-import scipy.sparse.linalg as spla
 
 from camber.codegen.compiled import CompiledModel
 from camber.symbolic.errors import CamberError, one_of
@@ -227,7 +230,7 @@ def _run_label(i: int, run: Mapping) -> str:
     return f"run {i}" + (f" ('{run['name']}')" if isinstance(run, Mapping) and "name" in run else "")
 
 
-def _check_runs(cm: CompiledModel, runs, measured: list[str]) -> list[dict]:
+def _check_runs(cm: CompiledModel, runs, measured: list[str], steady: bool = False) -> list[dict]:
     if isinstance(runs, Mapping):
         runs = [runs]
     runs = list(runs)
@@ -271,7 +274,16 @@ def _check_runs(cm: CompiledModel, runs, measured: list[str]) -> list[dict]:
                 raise CamberError(f"{where}: measurement '{name}' is NaN or infinite at sample {bad[0]} "
                                   f"(t = {t[bad[0]]:.6g} s)")
             Y[j] = arr
-        out.append({"t": t, "U": U, "Y": Y, "x0": run.get("x0"), "where": where})
+        is_steady = bool(run.get("steady", steady))
+        if is_steady:
+            # a steady run holds its inputs: one equilibrium explains every sample
+            dev = np.max(np.abs(U - U[:, :1]), axis=1)
+            tol = 1e-9 * np.maximum(1.0, np.abs(U[:, 0]))
+            bad = np.flatnonzero(dev > tol)
+            if bad.size:
+                raise CamberError(f"{where}: a steady run needs constant inputs, but '{cm.input_names[bad[0]]}' "
+                                  f"varies by {dev[bad[0]]:.3g}")
+        out.append({"t": t, "U": U, "Y": Y, "x0": run.get("x0"), "where": where, "steady": is_steady})
     return out
 
 
@@ -342,7 +354,8 @@ def relevant_states(cm: CompiledModel, measured: Sequence[str]) -> list[int]:
 
 def _reduced_functions(cm: CompiledModel, keep: list[int], measured: list[str], substeps: int, fill: np.ndarray):
     """SX/MX Functions on the retained states: one sample interval ``S(x, u0, u1, p, dt)`` (RK4
-    substeps, inputs linear) and the measured signals ``Y(x, u, p)``."""
+    substeps, inputs linear), the measured signals ``Y(x, u, p)`` and the retained states' rates
+    ``F(x, u, p)`` (the steady-state residual of a steady run)."""
     S = _sym(cm)
     nr = len(keep)
     xr, u0, u1 = S.sym("x", nr), S.sym("u0", cm.n_inputs), S.sym("u1", cm.n_inputs)
@@ -382,9 +395,10 @@ def _reduced_functions(cm: CompiledModel, keep: list[int], measured: list[str], 
         else:
             ys.append(y_all[cm.output_names.index(m)])
     meas = ca.Function("measured", [xr, u, p], [ca.vertcat(*ys)], ["x", "u", "p"], ["y"])
+    rate = ca.Function("rate", [xr, u, p], [f(xr, u)], ["x", "u", "p"], ["xdot"])
     if S is ca.MX:
-        return step, meas
-    return step.expand() if not step.is_a("SXFunction") else step, meas
+        return step, meas, rate
+    return step.expand() if not step.is_a("SXFunction") else step, meas, rate
 
 
 def _segments(n_intervals: int, N: int | None) -> list[tuple[int, int]]:
@@ -425,7 +439,7 @@ def estimate(cm: CompiledModel, runs, parameters: Sequence[str], measured: Seque
              N: int | None = None, substeps: int = 2, params=None, start: Mapping[str, float] | None = None,
              bounds: Mapping[str, tuple[float, float]] | None = None, hessian: str = "gauss-newton",
              rank_tol: float = RANK_TOL, max_rel_std: float = MAX_REL_STD, tol: float = 1e-10, max_iter: int = 200,
-             verbose: bool = False) -> EstimationResult:
+             steady: bool = False, verbose: bool = False) -> EstimationResult:
     """Estimate parameters of a compiled model from measured runs by multiple shooting.
 
     Parameters
@@ -466,6 +480,12 @@ def estimate(cm: CompiledModel, runs, parameters: Sequence[str], measured: Seque
     tol : float
         IPOPT tolerance.
     max_iter : int
+    steady : bool
+        Treat every run as a steady state (a run's own ``"steady"`` key overrides): its inputs
+        must be constant, and its retained states are one vector ``x_r`` on the equilibrium
+        ``F(x_r, u_r, p) = 0`` (the retained states' rates; an equality constraint) that predicts
+        every sample, in place of the shooting nodes.  The steady state then follows from the
+        parameters (no free initial state), which is what a steady circle measures.
     verbose : bool
         Print IPOPT's iteration log.
 
@@ -499,7 +519,7 @@ def estimate(cm: CompiledModel, runs, parameters: Sequence[str], measured: Seque
         raise CamberError(f"substeps: must be a positive integer, got {substeps}")
     substeps = int(substeps)
     sig = _sigmas(measured, sigma)
-    data = _check_runs(cm, runs, measured)
+    data = _check_runs(cm, runs, measured, steady)
 
     p_fixed = cm.parameter_vector(params)
     idx = [cm.parameter_names.index(n) for n in parameters]
@@ -520,7 +540,7 @@ def estimate(cm: CompiledModel, runs, parameters: Sequence[str], measured: Seque
     keep = relevant_states(cm, measured)
     guesses = [_initial_guess(cm, r, p_start, substeps) for r in data]
     fill = guesses[0][:, 0]
-    step, meas = _reduced_functions(cm, keep, measured, substeps, fill)
+    step, meas, rate = _reduced_functions(cm, keep, measured, substeps, fill)
     nr = len(keep)
     # state scales: the largest magnitude in the guess (floor 1e-3 of the overall scale)
     xs = np.max(np.abs(np.hstack([g[keep] for g in guesses])), axis=1)
@@ -542,13 +562,25 @@ def estimate(cm: CompiledModel, runs, parameters: Sequence[str], measured: Seque
     w_nodes, w0_nodes, res, gaps, layout = [], [], [], [], []
     for r, run in enumerate(data):
         t, U, Y = run["t"], run["U"], run["Y"]
+        if run["steady"]:
+            # one state vector for the whole run, on the equilibrium F(x, u, p) = 0 of its inputs
+            Wn = ca.MX.sym(f"x_run{r}", nr, 1)
+            Xn = Wn * Xs
+            w_nodes.append(Wn)
+            x_ss = _steady_guess(rate, guesses[r][keep][:, -1], U[:, 0], p_start)
+            w0_nodes.append(x_ss / xs)
+            layout.append((1, [0], True))
+            gaps.append(rate(Xn, U[:, 0], p_expr) / Xs)                    # equilibrium, scaled [1/s]
+            Ypred = ca.repmat(meas(Xn, U[:, 0], p_expr), 1, t.size)
+            res.append(ca.vec((Ypred - ca.DM(Y)) / ca.repmat(ca.DM(sig), 1, t.size)))
+            continue
         segs = _segments(t.size - 1, N)
         node_samples = [a for a, _ in segs] + [t.size - 1]
         Wn = ca.MX.sym(f"x_run{r}", nr, len(node_samples))
         Xn = Wn * ca.repmat(Xs, 1, len(node_samples))
         w_nodes.append(ca.vec(Wn))
         w0_nodes.append((guesses[r][keep][:, node_samples] / xs[:, None]).ravel(order="F"))
-        layout.append((len(node_samples), node_samples))
+        layout.append((len(node_samples), node_samples, False))
         Xsamples = [None] * t.size
         for i, k in enumerate(node_samples):
             Xsamples[k] = Xn[:, i]
@@ -602,23 +634,23 @@ def estimate(cm: CompiledModel, runs, parameters: Sequence[str], measured: Seque
     # --- statistics: reduced Gauss-Newton problem ------------------------------------------------
     jac = ca.Function("estimation_jacobians", [w], [Jsym, ca.jacobian(g, w), e])
     Jn, Gn, en = jac(w_opt)
-    J = _to_scipy(Jn)
-    G = _to_scipy(Gn)
+    J, G = ca.sparsify(Jn), ca.sparsify(Gn)       # CasADi sparse matrices (scipy is not a core dependency)
     en = np.array(en).ravel()
     ind = []                                   # independent: first node of each run, then theta
     off = 0
-    for (nn, _) in layout:
-        ind.extend(range(off, off + nr))
+    for (nn, _, steady_run) in layout:
+        if not steady_run:                     # a steady run's state follows from theta
+            ind.extend(range(off, off + nr))
         off += nn * nr
     ind.extend(range(n_nodes_total, w.numel()))
     ind = np.array(ind)
     dep = np.setdiff1d(np.arange(w.numel()), ind)
     if dep.size:
-        Z = -spla.spsolve(G[:, dep].tocsc(), G[:, ind].toarray())
+        Z = -np.array(ca.solve(G[:, dep.tolist()], ca.densify(G[:, ind.tolist()]), "qr"))   # sparse QR
         Z = Z.reshape(dep.size, ind.size)
-        Jr = J[:, ind].toarray() + J[:, dep] @ Z
+        Jr = np.array(ca.densify(J[:, ind.tolist()])) + np.array(ca.mtimes(J[:, dep.tolist()], ca.DM(Z)))
     else:
-        Jr = J[:, ind].toarray()
+        Jr = np.array(ca.densify(J[:, ind.tolist()]))
     n_x0 = ind.size - len(idx)
     Jx, Jt = Jr[:, :n_x0], Jr[:, n_x0:]
     if n_x0:   # project the initial-state directions out (nuisance parameters)
@@ -666,6 +698,39 @@ def estimate(cm: CompiledModel, runs, parameters: Sequence[str], measured: Seque
         success=bool(stats.get("success")), iterations=int(stats.get("iter_count", 0)), solve_time=solve_time)
 
 
+def _steady_guess(rate: ca.Function, x: np.ndarray, u: np.ndarray, p: np.ndarray, iterations: int = 30) -> np.ndarray:
+    """The equilibrium ``F(x, u, p) = 0`` of the retained states near ``x`` by Newton's method with
+    a backtracking line search (exact Jacobian); ``x`` itself when it does not converge (the NLP
+    then starts off its constraint and closes it)."""
+    xs = ca.MX.sym("x", rate.size1_in(0))
+    fj = ca.Function("rate_jac", [xs], [rate(xs, u, p), ca.jacobian(rate(xs, u, p), xs)])
+    x0 = np.asarray(x, float).copy()
+    x = x0.copy()
+    for _ in range(iterations):
+        F, J = (np.array(v) for v in fj(x))
+        F = F.ravel()
+        n0 = np.linalg.norm(F)
+        if not np.isfinite(n0):
+            return x0
+        if n0 < 1e-12 * max(1.0, np.linalg.norm(x)):
+            return x
+        try:
+            dx = np.linalg.solve(J, -F)
+        except np.linalg.LinAlgError:
+            return x0
+        a = 1.0
+        while a > 1e-4:
+            xn = x + a * dx
+            n1 = np.linalg.norm(np.array(fj(xn)[0]).ravel())
+            if np.isfinite(n1) and n1 < (1 - 1e-4 * a) * n0:
+                break
+            a *= 0.5
+        else:
+            return x if np.linalg.norm(F) < np.linalg.norm(np.array(fj(x0)[0]).ravel()) else x0
+        x = xn
+    return x
+
+
 def _segment_function(step: ca.Function, L: int) -> ca.Function:
     """``seg(x, U0, U1, p, DT)``: L sample intervals chained (mapaccum), states after each."""
     acc = step.mapaccum(f"acc{L}", L)
@@ -677,17 +742,13 @@ def _segment_function(step: ca.Function, L: int) -> ca.Function:
     return ca.Function(f"seg{L}", [x, U0, U1, p, DT], [X], ["x", "U0", "U1", "p", "DT"], ["X"])
 
 
-def _to_scipy(m: ca.DM) -> sps.csc_matrix:
-    sp = m.sparsity()
-    r, c = sp.get_triplet()
-    return sps.csc_matrix((np.array(m.nonzeros()), (np.array(r, int), np.array(c, int))), shape=m.shape)
-
-
 def _trajectory(step: ca.Function, w_opt, off: int, layout, run: dict, p, nr: int, xs) -> np.ndarray:
     """Retained states at every sample: each node, integrated to the samples before the next."""
-    nn, node_samples = layout
+    nn, node_samples, steady_run = layout
     X = w_opt[off:off + nn * nr].reshape(nn, nr).T * xs[:, None]
     t, U = run["t"], run["U"]
+    if steady_run:
+        return np.repeat(X[:, :1], t.size, axis=1)
     out = np.zeros((nr, t.size))
     for i, k in enumerate(node_samples):
         out[:, k] = X[:, i]

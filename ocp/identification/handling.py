@@ -16,9 +16,10 @@ parameters by multiple shooting (:func:`.estimation.estimate`) starting from the
    (``camber.compiled('full_car_14dof')``: the cheapest bundled model with a roll degree of
    freedom and a CG-height parameter, about 1.5 s to compile) from steady-state circles (ISO 4138
    constant speed; :func:`circle_runs`): each run starts at the model's own steady turn
-   (:func:`camber.codegen.trim.steady_turn`) and holds its steer and drive torques, so the
-   estimator checks the data against the model's equilibrium *and* its dynamics (a run is a
-   multiple-shooting problem like any other; no separate quasi-steady formulation is needed).
+   (:func:`camber.codegen.trim.steady_turn`) and holds its steer and drive torques.  The runs are
+   estimated as steady states (``estimate(..., steady=True)``): per run one state vector on the
+   equilibrium ``f(x, u, p) = 0`` of the retained states, predicting every sample, so the state
+   follows from the parameters and no initial state is free.
    The roll equation of that model (seed 002 eq. (7) + (25)) is
    ``I_xx phi'' = sum y_ij F_s,ij + m_s a_y c + m_s g c phi`` with ``c = h_cg - h_pc``, so
 
@@ -27,14 +28,24 @@ parameters by multiple shooting (:func:`.estimation.estimate`) starting from the
    * from roll angle, lateral acceleration and yaw rate alone the steady roll gain
      ``phi / a_y = m_s c / (K_phi - m_s g c)`` is one number for (c, K_sf, K_sr), at one
      lateral acceleration *and at several* (the model's roll is linear, so a second a_y brings
-     no independent equation); the rank test reports it;
+     no independent equation); the rank test reports it (fitted as equilibria, two circles
+     identify h_cg weakly, std about 8 cm, through the tyres' load sensitivity);
    * the wheel loads ``Fz_ij`` (a load-measuring wheel or a kinematics-and-compliance rig)
      separate them: front and rear lateral load transfer give each axle's roll stiffness, and the
      total gives the roll moment ``m_s a_y c``.
 
-   Known limitation: on noisy circle data (stated sigma, seed 3) IPOPT stalls at a normalised
-   residual of about 5 after 200 iterations (h_cg 0.587 m for 0.60 m), with NaN trial points from
-   the stiff wheel-spin modes; noise-free data are recovered exactly (rel. 1e-6) in about 3 s.
+   Why not multiple shooting here: on noisy circle data (stated sigma, seed 3) it stalls at a
+   normalised residual of about 5 after 200 iterations (h_cg 0.587 m for 0.60 m) with NaN trial
+   points, even started at the truth.  A steady run excites nothing, so the 2 x 21 free initial
+   states are fixed only by the short transients they would start: the reduced Jacobian of the
+   normalised residuals in the scaled initial states has singular values down to 0.28 (pitch
+   rate with the rear wheel spins) and 3 (wheel spins, unsprung heave rates).  The noise
+   projected on those directions makes Gauss-Newton steps of size 5-30 in scaled units, and the
+   wheel spins are scaled by their magnitude (about 66 rad/s), so a step is tens of rad/s: slip
+   ratios of order 1, far outside the linearisation, NaN in the tyre forces, line-search steps of
+   1e-2 to 1e-5.  Noise-free data put no weight on those directions, which is why they converged.
+   The steady formulation removes the free initial states: 5 iterations, a few ms, the normalised
+   residual about 1, and the same estimate without noise (rel. 1e-10).
 3. :func:`identify_tyre_scaling`: the Magic Formula scaling factors ``LMUY`` (peak friction) and
    ``LKY`` (cornering stiffness) of the front and rear tyres of the single track with axle tyres
    (``camber.compiled('single_track', tyre_model='axle')``), where they are model parameters
@@ -284,13 +295,15 @@ def identify_roll(cm: CompiledModel, *, truth: Mapping[str, float] = ROLL_TRUTH,
     runs : list, optional
         Noise-free runs to reuse (default :func:`circle_runs`).
     **options
-        Passed to :func:`~.estimation.estimate` (default ``substeps=5``).
+        Passed to :func:`~.estimation.estimate` (default ``steady=True``: each run as its
+        equilibrium; ``steady=False`` fits it by multiple shooting with ``substeps=5``).
     """
     _check_truth(cm, truth, parameters)
     clean = runs if runs is not None else circle_runs(cm, truth, lateral_accelerations=lateral_accelerations,
                                                       measured=tuple(sigma))
     data = add_noise(clean, sigma, seed)
     options.setdefault("substeps", 5)
+    options.setdefault("steady", True)
     res = estimate(cm, data, parameters, list(sigma), sigma, **options)
     return HandlingIdentification(res, dict(truth), data, dict(sigma))
 

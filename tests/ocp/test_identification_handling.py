@@ -137,10 +137,11 @@ def test_parameter_without_effect_is_reported_unidentifiable(st):
 
 # --- problem 2: CG height and roll stiffness from steady circles ----------------------------------
 
-def test_roll_with_wheel_loads_exact_recovery(car):
-    """Noise-free circles (the noisy 14-DOF fit does not converge yet: see the module report)."""
+@pytest.mark.parametrize("steady", [True, False])
+def test_roll_with_wheel_loads_exact_recovery(car, steady):
+    """Noise-free circles, as steady states and by multiple shooting (two formulations, one truth)."""
     cm, clean = car
-    hi = H.identify_roll(cm, seed=None, runs=clean)
+    hi = H.identify_roll(cm, seed=None, runs=clean, steady=steady)
     r = hi.result
     assert r.success and r.rank == 3
     for n, v in H.ROLL_TRUTH.items():
@@ -152,18 +153,127 @@ def test_roll_with_wheel_loads_exact_recovery(car):
     assert 0 < s < 0.05 * k
 
 
-@pytest.mark.parametrize("accelerations", [(2.0,), (2.0, 4.0)])
-def test_roll_angle_alone_does_not_identify_cg_height(car, accelerations):
+@pytest.fixture(scope="module")
+def roll_noisy(car):
+    cm, clean = car
+    return H.identify_roll(cm, seed=3, runs=clean)
+
+
+@pytest.mark.parametrize("seed", [3, 0])
+def test_noisy_roll_within_three_sigma(car, roll_noisy, seed):
+    """Seed 3 is the realisation on which multiple shooting stalled (normalised residual 5)."""
+    cm, clean = car
+    hi = roll_noisy if seed == 3 else H.identify_roll(cm, seed=seed, runs=clean)
+    r = hi.result
+    assert r.success and r.iterations < 20 and r.rank == 3
+    z = hi.errors_in_sigma()
+    assert set(z) == set(H.ROLL_TRUTH) and all(abs(v) < 3 for v in z.values()), z
+    assert 0.85 < r.residual_rms["normalised"] < 1.15          # the fit reaches the noise level
+    assert r.residual_rms["Fz_FL"] == pytest.approx(H.ROLL_SIGMA["Fz_FL"], rel=0.25)
+    # one state per steady run, held over the run, and on the model's equilibrium at the estimate
+    x = np.array(cm.parameter_vector(r.values))
+    st = r.states[0]
+    assert all(np.ptp(v) == 0.0 for v in st.values())
+    full = np.array(clean[0]["x0"], float)
+    for k, v in st.items():
+        full[cm.state_names.index(k)] = v[0]
+    u = np.zeros(cm.n_inputs)
+    for k, v in clean[0]["inputs"].items():
+        u[cm.input_names.index(k)] = v[0]
+    xdot = np.array(cm.rhs(full, u, x)).ravel()
+    keep = [cm.state_names.index(k) for k in st]
+    assert np.max(np.abs(xdot[keep])) < 1e-6
+
+
+def test_noisy_roll_sigma_matches_spread_over_noise_realisations(car, roll_noisy):
+    cm, clean = car
+    est = np.array([[H.identify_roll(cm, seed=s, runs=clean).result.values[n] for n in H.ROLL_TRUTH]
+                    for s in range(100, 124)])
+    spread = est.std(axis=0, ddof=1)
+    reported = np.array([roll_noisy.result.std[n] for n in H.ROLL_TRUTH])
+    ratio = reported / spread
+    assert np.all((ratio > 1 / 1.5) & (ratio < 1.5)), ratio
+    # and the estimator is unbiased at this noise: mean error within 3 standard errors
+    mean_err = est.mean(axis=0) - np.array(list(H.ROLL_TRUTH.values()))
+    assert np.all(np.abs(mean_err) < 3 * spread / np.sqrt(len(est))), mean_err
+
+
+def test_noisy_roll_sigma_agrees_with_finite_differences_of_the_equilibrium(car, roll_noisy):
+    """(S' S)^-1 with S the sensitivity of the measured steady signals to the parameters, by
+    central differences of equilibria solved with scipy's fsolve on the compiled right-hand side."""
+    from scipy.optimize import fsolve
+
+    cm, clean = car
+    r = roll_noisy.result
+    names = list(H.ROLL_SIGMA)
+    sig = np.array([H.ROLL_SIGMA[m] for m in names])
+    keep = [cm.state_names.index(k) for k in r.states[0]]
+
+    def signals(theta, run):
+        p = np.array(cm.parameter_vector(dict(zip(r.names, theta))))
+        u = np.zeros(cm.n_inputs)
+        for k, v in run["inputs"].items():
+            u[cm.input_names.index(k)] = v[0]
+        x = np.array(run["x0"], float)
+
+        def f(z):
+            xx = x.copy()
+            xx[keep] = z
+            return np.array(cm.rhs(xx, u, p)).ravel()[keep]
+
+        x[keep] = fsolve(f, x[keep], xtol=1e-13)
+        y = np.array(cm.outputs(x, u, p)).ravel()
+        return np.array([x[cm.state_names.index(m)] if m in cm.state_names else y[cm.output_names.index(m)]
+                         for m in names]) / sig
+
+    th = np.array([r.values[n] for n in r.names])
+    h = th * 1e-5
+    S = []
+    for run in clean:
+        cols = [(signals(th + h[k] * np.eye(3)[k], run) - signals(th - h[k] * np.eye(3)[k], run)) / (2 * h[k])
+                for k in range(3)]
+        S.append(np.repeat(np.column_stack(cols), run["t"].size, axis=0))   # every sample, same equilibrium
+    S = np.vstack(S)
+    std_fd = np.sqrt(np.diag(np.linalg.inv(S.T @ S)))
+    for n, s in zip(r.names, std_fd):
+        assert r.std[n] == pytest.approx(s, rel=1e-3), n
+
+
+def test_steady_run_needs_constant_inputs(car):
+    cm, clean = car
+    run = dict(clean[0], inputs=dict(clean[0]["inputs"]))
+    d = run["inputs"]["delta_f"].copy()
+    d[5:] += 1e-3
+    run["inputs"]["delta_f"] = d
+    with pytest.raises(CamberError) as e:
+        estimate(cm, [run], ["h_cg"], ["phi"], 1e-3, steady=True)
+    msg = _one_line(e)
+    assert "run 0 ('circle a_y = 2 m/s^2')" in msg and "'delta_f'" in msg and "constant" in msg
+
+
+@pytest.mark.parametrize("accelerations, steady", [((2.0,), True), ((2.0,), False), ((2.0, 4.0), False)])
+def test_roll_angle_alone_does_not_identify_cg_height(car, accelerations, steady):
     """Roll angle, a_y and yaw rate give one roll gain m_s c / (K_phi - m_s g c) per circle, the same
     at every a_y in this linear roll model: the rank test finds fewer directions than parameters."""
     cm, clean = car
     runs = [run for run in clean if any(f"{a:g} m/s" in run["name"] for a in accelerations)]
     sigma = {k: H.ROLL_SIGMA[k] for k in ("phi", "a_y", "r")}
-    hi = H.identify_roll(cm, seed=None, runs=runs, sigma=sigma, start=H.ROLL_TRUTH)
+    hi = H.identify_roll(cm, seed=None, runs=runs, sigma=sigma, start=H.ROLL_TRUTH, steady=steady)
     r = hi.result
     assert r.rank < 3
     assert not r.identifiable["h_cg"] and math.isnan(r.values["h_cg"])
     assert r.unidentifiable_directions() and "h_cg" in r.unidentifiable_directions()[0]
+
+
+def test_two_steady_circles_without_loads_identify_cg_height_only_weakly(car, roll_noisy):
+    """As equilibria, two circles add the tyres' load sensitivity (the handling balance shifts with
+    the lateral load transfer): rank 3, but h_cg about 40 times less certain than with wheel loads."""
+    cm, clean = car
+    sigma = {k: H.ROLL_SIGMA[k] for k in ("phi", "a_y", "r")}
+    r = H.identify_roll(cm, seed=None, runs=clean, sigma=sigma, start=H.ROLL_TRUTH).result
+    assert r.rank == 3
+    assert r.singular_values[-1] < 0.1 * r.singular_values[1]
+    assert r.std["h_cg"] > 20 * roll_noisy.result.std["h_cg"]
 
 
 def test_cg_height_and_pitch_centre_height_enter_as_a_difference(car):
