@@ -212,13 +212,13 @@ def phaseless_butterworth(x: np.ndarray, dt: float, cutoff: float) -> np.ndarray
     cutoff : float
         Cutoff frequency [Hz] (must be below the Nyquist frequency ``0.5/dt``).
     """
-    from scipy.signal import butter, sosfiltfilt
+    from .filters import butter_lowpass_sos, sosfiltfilt   # NumPy only: SciPy is not a core dependency
 
     x = np.asarray(x, float)
     nyquist = 0.5 / dt
     if not 0 < cutoff < nyquist:
         raise CamberError(f"sine with dwell: filter cutoff {cutoff} Hz must lie below the Nyquist frequency {nyquist:g} Hz")
-    sos = butter(6, cutoff / nyquist, output="sos")
+    sos = butter_lowpass_sos(6, cutoff, 2 * nyquist)   # == scipy.signal.butter(6, cutoff / nyquist, output="sos")
     return sosfiltfilt(sos, x) if x.size > 3 * (2 * sos.shape[0] + 1) else x.copy()
 
 
