@@ -748,8 +748,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("identify", help="identify parameters from measurements; write estimates, metrics, plots")
     s.add_argument("problem", help="one of: " + ", ".join(identification_names()))
-    s.add_argument("--data", action="append", default=[], required=True, metavar="FILE.csv",
-                   help="measured data (a run or a sweep per file); repeatable")
+    s.add_argument("--data", action="append", default=[], metavar="FILE.csv",
+                   help="measured data (a run or a sweep per file); repeatable (suspension-inertial: none, it runs "
+                        "on the virtual rig)")
     s.add_argument("--model", help="the model whose parameters are identified (vehicle-handling)")
     s.add_argument("--problem-option", action="append", default=[], metavar="NAME=VALUE",
                    help="set one option, e.g. --problem-option estimate=C_f,C_r; repeatable")

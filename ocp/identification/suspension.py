@@ -668,7 +668,7 @@ def seed004_identification(samples: int = 2000, noise: float = 0.01, seed: int =
                            rig: SuspensionRig | None = None, n_harmonics: int = 3, frequency: float = _TWO_PI,
                            optimize: bool = True, optimize_samples: int = 40, max_iter: int = 8,
                            validation: int = 2, validation_frequency: float = 0.8 * _TWO_PI,
-                           rtol: float = 1e-6, margin: float = 0.01, null_samples: int = 100,
+                           rtol: float = 1e-6, margin: float = 0.005, null_samples: int = 100,
                            rank_draws: int = 3) -> SuspensionIdentification:
     """The seed 004 identification end to end (issue 14; digest PART 2 §2.5-2.7).
 

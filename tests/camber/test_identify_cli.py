@@ -113,3 +113,15 @@ def test_suspension_derivatives_from_rig_files(capsys, tmp_path):
     rows = list(csv.DictReader((out / "estimates.csv").open()))
     assert rows and all(float(r["std"]) >= 0 for r in rows)
     assert (out / "residuals_bounce.png").stat().st_size > 0
+
+
+def test_suspension_inertial_refuses_data_files_and_bad_options(capsys, runs_dir, tmp_path):
+    code, _, err = run(capsys, "identify", "suspension-inertial", "--data", str(runs_dir / "step.csv"),
+                       "--out", str(tmp_path / "o"))
+    assert code == 2 and "virtual rig" in err and err.count("\n") == 1
+    code, _, err = run(capsys, "identify", "suspension-inertial", "--problem-option", "samples=10",
+                       "--out", str(tmp_path / "o2"))
+    assert code == 2 and "'samples' must be at least 50" in err
+    code, _, err = run(capsys, "identify", "suspension-inertial", "--problem-option", "noise_level=1",
+                       "--out", str(tmp_path / "o3"))
+    assert code == 2 and "identification 'suspension-inertial'" in err and "noise_level" in err
