@@ -150,14 +150,23 @@ def write_csv(path: str | Path, header: Sequence[str], rows: Iterable[Sequence[o
     """
     path = Path(path)
     with atomic_write(path, "w", force=force) as fh:
-        for text in comments:
-            fh.write("# " + " ".join(str(text).split()) + "\n")
-        w = csv.writer(fh, lineterminator="\n")
-        w.writerow(list(header))
-        tolist = getattr(rows, "tolist", None)
-        for row in (tolist() if tolist is not None else rows):
-            w.writerow([format_cell(v) for v in row])
+        fh.write(csv_text(header, rows, comments=comments))
     return path
+
+
+def csv_text(header: Sequence[str], rows: Iterable[Sequence[object]], *, comments: Sequence[str] = ()) -> str:
+    """The text :func:`write_csv` writes (for a file written later, e.g. a result's document)."""
+    import io
+
+    fh = io.StringIO()
+    for text in comments:
+        fh.write("# " + " ".join(str(text).split()) + "\n")
+    w = csv.writer(fh, lineterminator="\n")
+    w.writerow(list(header))
+    tolist = getattr(rows, "tolist", None)
+    for row in (tolist() if tolist is not None else rows):
+        w.writerow([format_cell(v) for v in row])
+    return fh.getvalue()
 
 
 def jsonable(value):

@@ -2,30 +2,21 @@
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from typing import Sequence
 
 
 def rows_csv(rows: Sequence[dict], columns: Sequence[str] | None = None) -> str:
-    """``rows`` as CSV text (numbers with 12 significant digits, empty cells for None or NaN)."""
+    """``rows`` as CSV text, written the one way camber writes CSV (floats with ``repr``); empty
+    cells for None or NaN."""
+    from camber.codegen.files import csv_text
+
     cols = list(columns or (rows[0].keys() if rows else []))
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(cols)
-    for r in rows:
-        out = []
-        for c in cols:
-            v = r.get(c)
-            if v is None or (isinstance(v, float) and math.isnan(v)):
-                out.append("")
-            elif isinstance(v, float):
-                out.append(f"{v:.12g}")
-            else:
-                out.append(str(v))
-        w.writerow(out)
-    return buf.getvalue()
+
+    def cell(v):
+        return "" if v is None or (isinstance(v, float) and math.isnan(v)) else v
+
+    return csv_text(cols, [[cell(r.get(c)) for c in cols] for r in rows])
 
 
 def data_items(data, what: str) -> list:

@@ -68,7 +68,7 @@ from typing import Any
 
 import numpy as np
 
-from camber.codegen.files import atomic_write, check_writable, jsonable
+from camber.codegen.files import atomic_write, check_writable, csv_text, jsonable
 from camber.symbolic.errors import CamberError, one_of
 from camber.symbolic.kinematics.derivatives import (MODE_UNITS, MODES, QUANTITIES, QUANTITY_UNITS,
                                                     SuspensionDerivatives, derivative_unit)
@@ -642,10 +642,8 @@ class RigIdentification:
         keys = list(rows[0]) if rows else ["derivative"]
         with atomic_write(paths["uncertainty"], force=force) as f:
             f.write(f"# {self.source}\n# SI units; 95 % intervals: Student t (estimated sigma) or normal (given sigma)\n")
-            writer = csv.writer(f, lineterminator="\n")
-            writer.writerow(keys)
-            for r in rows:
-                writer.writerow([repr(float(v)) if isinstance(v, float) else v for v in (r[k] for k in keys)])
+            f.write(csv_text(keys, [[repr(float(v)) if isinstance(v, float) else v for v in (r[k] for k in keys)]
+                                    for r in rows]))
         doc = {"source": self.source, "axes": "ISO 8855", "units": "SI", "rows": rows,
                "fits": [{"derivative": f.name, "wheel": f.wheel, "coefficients": f.coefficients.tolist(),
                          "covariance": f.covariance.tolist()} for f in self.fits.values()]}
