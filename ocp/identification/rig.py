@@ -69,6 +69,7 @@ from typing import Any
 import numpy as np
 
 from camber.codegen.files import atomic_write, check_writable, csv_text, jsonable
+from camber.symbolic.reading import read_text
 from camber.symbolic.errors import CamberError, one_of
 from camber.symbolic.kinematics.derivatives import (MODE_UNITS, MODES, QUANTITIES, QUANTITY_UNITS,
                                                     SuspensionDerivatives, derivative_unit)
@@ -359,12 +360,7 @@ def read_rig_sweep(path: str | Path, mode: str) -> dict[str, np.ndarray]:
     if mode not in MODES:
         raise one_of("mode", mode, MODES, context=str(path), sort=False)
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise CamberError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CamberError(f"{path}: cannot read: {exc}") from None
+    text = read_text(path, encoding="utf-8-sig")
     numbered = [(i, line) for i, line in enumerate(text.splitlines(), start=1)
                 if line.strip() and not line.lstrip().startswith("#")]
     if not numbered:
@@ -438,12 +434,7 @@ def sweep_mode(path: str | Path) -> str:
         No mode column, or none / more than one of them monotonic, naming the file and columns.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise CamberError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CamberError(f"{path}: cannot read: {exc}") from None
+    text = read_text(path, encoding="utf-8-sig")
     lines = [t for t in text.splitlines() if t.strip() and not t.lstrip().startswith("#")]
     if not lines:
         raise CamberError(f"{path}: no header row")

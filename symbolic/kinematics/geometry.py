@@ -55,7 +55,6 @@ Every error is one line naming the file and the key, e.g.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -63,6 +62,7 @@ from typing import Any, Mapping
 from camber.symbolic.errors import CamberError, one_of
 from camber.symbolic.kinematics.design import Vec, design_contact_point
 from camber.symbolic.kinematics.topology import OPTIONAL_POINTS, SUSPENSION_TYPES, SuspensionType
+from camber.symbolic.reading import read_toml
 from camber.symbolic.units import dimension, to_si, units_of
 
 __all__ = ["CornerGeometry", "AxleGeometry", "VehicleGeometry", "load_geometry", "geometry_from_dict",
@@ -234,17 +234,7 @@ def load_geometry(path: str | Path) -> VehicleGeometry:
         Hardpoints in m, ISO 8855 body axes, left and right corners.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise CamberError(f"{path}: no such geometry file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CamberError(f"{path}: cannot read: {exc}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise CamberError(f"{path}: invalid TOML: {exc}") from None
-    return geometry_from_dict(data, name=path.stem, path=path)
+    return geometry_from_dict(read_toml(path, "geometry file"), name=path.stem, path=path)
 
 
 def geometry_from_dict(data: Mapping[str, Any], name: str = "geometry", path: Path | None = None) -> VehicleGeometry:

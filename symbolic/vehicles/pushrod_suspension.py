@@ -45,7 +45,6 @@ Two entry points: :func:`read_pushrod` reads and checks the file (NumPy only), a
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -54,6 +53,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..errors import CamberError, one_of
+from ..reading import read_toml
 from ..units import dimension, to_si
 
 __all__ = ["PushrodBody", "PushrodJoint", "ForceElement", "PushrodData", "PushrodSuspension",
@@ -467,17 +467,7 @@ def read_pushrod(path: str | Path | None = None) -> PushrodData:
         with resources.as_file(ref) as p:
             return read_pushrod(p)
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise CamberError(f"{path}: no such suspension file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CamberError(f"{path}: cannot read: {exc}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise CamberError(f"{path}: invalid TOML: {exc}") from None
-    return pushrod_from_dict(data, name=path.stem, path=path)
+    return pushrod_from_dict(read_toml(path, "suspension file"), name=path.stem, path=path)
 
 
 def load_pushrod(path: str | Path | None = None) -> PushrodSuspension:
