@@ -62,7 +62,7 @@ from typing import Any, Mapping
 from camber.symbolic.errors import CamberError, one_of
 from camber.symbolic.kinematics.design import Vec, design_contact_point
 from camber.symbolic.kinematics.topology import OPTIONAL_POINTS, SUSPENSION_TYPES, SuspensionType
-from camber.symbolic.reading import read_toml
+from camber.symbolic.reading import read_toml, toml_number as _number, toml_quantity as _quantity
 from camber.symbolic.units import dimension, to_si, units_of
 
 __all__ = ["CornerGeometry", "AxleGeometry", "VehicleGeometry", "load_geometry", "geometry_from_dict",
@@ -451,29 +451,8 @@ def _table(data: Mapping, key: str, label: str, required: bool = False) -> dict:
     return value
 
 
-def _number(value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise CamberError(f"{where} must be a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise CamberError(f"{where} must be finite")
-    return value
 
 
-def _quantity(value: Any, si_unit: str, where: str) -> float:
-    """A bare SI number or ``{value, unit}``, converted to ``si_unit``."""
-    if isinstance(value, dict):
-        extra = set(value) - {"value", "unit"}
-        if extra or "value" not in value:
-            raise CamberError(f"{where} must be a number or {{ value = ..., unit = \"...\" }}")
-        number = _number(value["value"], where)
-        unit = value.get("unit", si_unit)
-        if not isinstance(unit, str):
-            raise CamberError(f"{where} unit must be a string")
-        if dimension(unit, where=where) != dimension(si_unit):
-            raise CamberError(f"{where}: unit '{unit}' is not a {dimension(si_unit)} unit")
-        return to_si(number, unit, where=where)[0]
-    return _number(value, where)
 
 
 def _point(value: Any, scale: float, where: str, planar: bool, x: float = 0.0) -> Vec:

@@ -44,7 +44,6 @@ Two entry points: :func:`read_pushrod` reads and checks the file (NumPy only), a
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -53,7 +52,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..errors import CamberError, one_of
-from ..reading import read_toml
+from ..reading import read_toml, toml_number as _number, toml_quantity as _quantity
 from ..units import dimension, to_si
 
 __all__ = ["PushrodBody", "PushrodJoint", "ForceElement", "PushrodData", "PushrodSuspension",
@@ -829,28 +828,8 @@ def _integer(value: Any, where: str) -> int:
     return int(value)
 
 
-def _number(value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise CamberError(f"{where} must be a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise CamberError(f"{where} must be finite")
-    return value
 
 
-def _quantity(value: Any, si_unit: str, where: str) -> float:
-    """A bare SI number or ``{ value = ..., unit = "..." }`` converted to ``si_unit``."""
-    if isinstance(value, dict):
-        if set(value) - {"value", "unit"} or "value" not in value:
-            raise CamberError(f"{where} must be a number or {{ value = ..., unit = \"...\" }}")
-        number = _number(value["value"], where)
-        unit = value.get("unit", si_unit)
-        if not isinstance(unit, str):
-            raise CamberError(f"{where} unit must be a string")
-        if dimension(unit, where=where) != dimension(si_unit):
-            raise CamberError(f"{where}: unit '{unit}' is not a {dimension(si_unit)} unit")
-        return to_si(number, unit, where=where)[0]
-    return _number(value, where)
 
 
 def _point(value: Any, scale: float, where: str) -> np.ndarray:
