@@ -21,10 +21,8 @@ unknown option or a bad value, like manoeuvres and problems.
 
 from __future__ import annotations
 
-from importlib import import_module
-
-from camber.maneuvers.base import Maneuver, ManeuverResult, Option
-from camber.symbolic.errors import CamberError, canonical_name, one_of
+from camber.maneuvers.base import Maneuver, ManeuverResult, Option, registered_class
+from camber.symbolic.errors import CamberError
 
 __all__ = ["Identification", "IDENTIFICATIONS", "identify", "identification", "identification_names",
            "identification_class", "Option"]
@@ -66,14 +64,7 @@ def identification_names() -> list[str]:
 
 def identification_class(name: str) -> type[Identification]:
     """The :class:`Identification` subclass ``name`` names (hyphens and underscores alike)."""
-    key = canonical_name(name, IDENTIFICATIONS)
-    if key not in IDENTIFICATIONS:
-        raise one_of("identification", name, IDENTIFICATIONS, sort=False)
-    module, cls = IDENTIFICATIONS[key]
-    try:
-        return getattr(import_module(f"camber.identification.{module}"), cls)
-    except (ImportError, AttributeError) as exc:  # pragma: no cover - a registry entry without its code
-        raise CamberError(f"identification '{key}' is not available: {exc}") from None
+    return registered_class(IDENTIFICATIONS, name, "camber.identification", "identification")
 
 
 def identification(name: str, **options) -> Identification:

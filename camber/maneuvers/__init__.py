@@ -9,11 +9,9 @@ manoeuvres (``maneuver_inputs``, ``road_inputs``, ``initial_state`` ...).
 
 from __future__ import annotations
 
-from importlib import import_module
 
-from camber.symbolic.errors import CamberError, canonical_name, one_of
 
-from .base import Maneuver, ManeuverResult, Need, Option, has_signal, signal
+from .base import Maneuver, ManeuverResult, Need, Option, has_signal, registered_class, signal
 from .open_loop import (BRAKING, LANE_CHANGE, MANEUVERS, ROLE_OF_KIND, brake_inputs, canonical_maneuver,
                         describe_maneuvers, initial_state, maneuver_inputs, road_inputs, steer_inputs)
 
@@ -64,14 +62,7 @@ def maneuver_names() -> list[str]:
 
 def maneuver_class(name: str) -> type[Maneuver]:
     """The :class:`Maneuver` subclass ``name`` names (hyphens and underscores alike)."""
-    key = canonical_name(name, REGISTRY)
-    if key not in REGISTRY:
-        raise one_of("manoeuvre", name, REGISTRY, sort=False)
-    module, cls = REGISTRY[key]
-    try:
-        return getattr(import_module(f"camber.maneuvers.{module}"), cls)
-    except (ImportError, AttributeError) as exc:  # pragma: no cover - a registry entry without its code
-        raise CamberError(f"manoeuvre '{key}' is not available: {exc}") from None
+    return registered_class(REGISTRY, name, "camber.maneuvers", "manoeuvre")
 
 
 def maneuver(name: str, **options) -> Maneuver:

@@ -29,7 +29,7 @@ from typing import Any, Callable, ClassVar, Mapping
 import numpy as np
 
 from camber.codegen.files import jsonable
-from camber.symbolic.errors import CamberError, one_of
+from camber.symbolic.errors import CamberError, canonical_name, one_of
 
 __all__ = ["Option", "Need", "Maneuver", "SingleRunManeuver", "RUN_OPTIONS", "ManeuverResult", "signal", "has_signal"]
 
@@ -387,3 +387,21 @@ class SingleRunManeuver(Maneuver):
                                                    + (f" at {speed:g} m/s" if speed else "")))]
         figures += self.draw(cm, res)
         return self.result(cm, runs={"main": res}, metrics=metrics, units=units, figures=figures)
+
+
+def registered_class(registry: Mapping[str, tuple[str, str]], name: str, package: str, what: str) -> type:
+    """The class a registry ``{name: (module, class)}`` names, imported on first use.
+
+    ``name`` is matched with hyphens and underscores alike; an unknown name is a one-line error
+    listing the valid ones (``what`` names the kind: 'manoeuvre', 'problem', 'identification').
+    """
+    from importlib import import_module
+
+    key = canonical_name(name, registry)
+    if key not in registry:
+        raise one_of(what, name, registry, sort=False)
+    module, cls = registry[key]
+    try:
+        return getattr(import_module(f"{package}.{module}"), cls)
+    except (ImportError, AttributeError) as exc:  # pragma: no cover - a registry entry without its code
+        raise CamberError(f"{what} '{key}' is not available: {exc}") from None

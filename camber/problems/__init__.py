@@ -11,10 +11,8 @@ each name to its module here and its class; modules are imported on first use.
 
 from __future__ import annotations
 
-from importlib import import_module
+from camber.maneuvers.base import Maneuver, ManeuverResult, Need, Option, registered_class
 
-from camber.maneuvers.base import Maneuver, ManeuverResult, Need, Option
-from camber.symbolic.errors import CamberError, canonical_name, one_of
 
 __all__ = ["Problem", "PROBLEMS", "problem", "problem_names", "problem_class", "Need", "Option"]
 
@@ -54,14 +52,7 @@ def problem_names() -> list[str]:
 
 def problem_class(name: str) -> type[Problem]:
     """The :class:`Problem` subclass ``name`` names (hyphens and underscores alike)."""
-    key = canonical_name(name, PROBLEMS)
-    if key not in PROBLEMS:
-        raise one_of("problem", name, PROBLEMS, sort=False)
-    module, cls = PROBLEMS[key]
-    try:
-        return getattr(import_module(f"camber.problems.{module}"), cls)
-    except (ImportError, AttributeError) as exc:  # pragma: no cover - a registry entry without its code
-        raise CamberError(f"problem '{key}' is not available: {exc}") from None
+    return registered_class(PROBLEMS, name, "camber.problems", "problem")
 
 
 def problem(name: str, **options) -> Problem:
