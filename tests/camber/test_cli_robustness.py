@@ -290,7 +290,7 @@ def test_sigint_during_demo_exits_130_with_one_line_and_no_partial_output(tmp_pa
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert proc.returncode == 130
+    assert proc.returncode == 130, stderr[-3000:]
     assert "Traceback" not in stderr
     errors = [line for line in stderr.splitlines() if not line.startswith("[camber]")]
     assert errors == ["camber: interrupted"]
