@@ -915,8 +915,17 @@ def _canonical_names(args) -> None:
 
 
 def _is_interrupt(exc: BaseException) -> bool:
-    """CasADi turns Ctrl-C inside its C++ code into a RuntimeError that says so."""
-    return isinstance(exc, RuntimeError) and "KeyboardInterrupt" in str(exc)
+    """Whether ``exc`` is Ctrl-C in disguise: CasADi turns it inside its C++ code into a RuntimeError
+    that says so, and a C extension that returns while the signal handler's KeyboardInterrupt is
+    pending makes Python raise a SystemError caused by it (any exception whose cause or context
+    chain holds a KeyboardInterrupt counts)."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        seen.add(id(exc))
+        if isinstance(exc, KeyboardInterrupt) or (isinstance(exc, RuntimeError) and "KeyboardInterrupt" in str(exc)):
+            return True
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 def main(argv=None) -> int:
@@ -950,7 +959,7 @@ def main(argv=None) -> int:
         except OSError as exc:          # one path for every command: the target named, not a temporary
             print(f"camber: error: {describe_os_error(exc)}", file=sys.stderr)
             return 2
-        except RuntimeError as exc:
+        except Exception as exc:        # noqa: BLE001 - only to recognise Ctrl-C in disguise, else re-raised
             if _is_interrupt(exc):
                 raise KeyboardInterrupt from None
             raise

@@ -265,10 +265,23 @@ def test_interrupt_in_process_is_one_line_and_status_130(monkeypatch):
     def casadi_interrupted(args):     # what CasADi raises when Ctrl-C arrives inside its C++ code
         raise RuntimeError(".../casadi/core/function.cpp: Error in Function::call: KeyboardInterrupt")
 
-    for fake in (interrupted, casadi_interrupted):
+    def pending_interrupt(args):      # a C call that returned while the KeyboardInterrupt was pending
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:
+            raise SystemError("<built-in function call> returned a result with an exception set") from exc
+
+    for fake in (interrupted, casadi_interrupted, pending_interrupt):
         monkeypatch.setattr(cli, "cmd_models", fake)
         code, out, err = run("models")
         assert code == 130 and err == "camber: interrupted\n" and out == ""
+
+    def plain_error(args):            # an ordinary bug is not mistaken for Ctrl-C
+        raise SystemError("a real bug")
+
+    monkeypatch.setattr(cli, "cmd_models", plain_error)
+    with pytest.raises(SystemError, match="a real bug"):
+        run("models")
 
 
 def test_sigint_during_demo_exits_130_with_one_line_and_no_partial_output(tmp_path):
