@@ -125,6 +125,8 @@ class VehicleHandling(Identification):
         "substeps": Option(2, "", "RK4 steps per sample interval"),
         "intervals": Option(None, "", "shooting intervals per run (default: one per sample interval)"),
         "max_iter": Option(200, "", "IPOPT iteration limit"),
+        "steady": Option(False, "", "fit every run as a steady state f(x, u, p) = 0 (steady circles: a run without "
+                                    "transients cannot fix free initial states)"),
     }
 
     def run(self, data, cm=None, params=None, progress=None) -> ManeuverResult:
@@ -151,7 +153,7 @@ class VehicleHandling(Identification):
                 if m not in r["measurements"]:
                     raise CamberError(f"{r['name']}: no column '{m}' (a measured signal)")
         kw = dict(substeps=int(self.substeps), N=None if self.intervals is None else int(self.intervals),
-                  params=params, max_iter=int(self.max_iter))
+                  params=params, max_iter=int(self.max_iter), steady=bool(self.steady))
         sigma = _sigma(self.sigma, measured)
         notes = []
         if sigma is None:             # two passes: unit sigmas, then each signal's residual RMS

@@ -125,3 +125,19 @@ def test_suspension_inertial_refuses_data_files_and_bad_options(capsys, runs_dir
     code, _, err = run(capsys, "identify", "suspension-inertial", "--problem-option", "noise_level=1",
                        "--out", str(tmp_path / "o3"))
     assert code == 2 and "identification 'suspension-inertial'" in err and "noise_level" in err
+
+
+def test_steady_circles_through_the_front_door():
+    """CG height and roll stiffnesses from two steady circles of the 14-DOF car, each fitted as an
+    equilibrium (option steady): the truth the runs were simulated with, within 3 sigma."""
+    from camber.ocp.identification.handling import ROLL_SIGMA, ROLL_TRUTH, circle_runs
+
+    cm = camber.compiled("full_car_14dof")[0]
+    runs = add_noise(circle_runs(cm, ROLL_TRUTH, measured=tuple(ROLL_SIGMA)), ROLL_SIGMA, seed=3)
+    sigma = ",".join(f"{k}={v}" for k, v in ROLL_SIGMA.items())
+    res = camber.identify("vehicle-handling", runs, model=cm, estimate="h_cg,K_sf,K_sr", sigma=sigma, steady=True,
+                          substeps=5)
+    est = res.estimation
+    assert res["rank"] == 3 and res.passed
+    for p in ("h_cg", "K_sf", "K_sr"):
+        assert abs(est.values[p] - ROLL_TRUTH[p]) < 3 * est.std[p]
