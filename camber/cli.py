@@ -111,6 +111,18 @@ def _model_kwargs(args) -> dict:
     return kw
 
 
+def _add_parameter_arguments(s) -> None:
+    """--params, --set, --method, the model options and tyres, --out and --force: a command that
+    compiles a model with overrides (optimize, identify) and writes an output folder."""
+    s.add_argument("--params", help="parameter set (TOML) replacing the bundled one")
+    s.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="override one parameter (SI value); repeatable")
+    s.add_argument("--method", help="equation formulation: lagrange or newton-euler (default: the model's own)")
+    _add_model_arguments(s)
+    s.add_argument("--out", required=True, help="output directory")
+    s.add_argument("--force", action="store_true", help="overwrite existing output")
+
+
 def _add_model_arguments(s, tire_help: str | None = None) -> None:
     s.add_argument("--tire", help=tire_help or "tyre of every axle (or the front one with --tire-rear): a .tir "
                    "file (bundled ones by name) or a classic model name; models with tyres only")
@@ -735,13 +747,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--problem-option", action="append", default=[], metavar="NAME=VALUE",
                    help="set one option of the problem (SI), e.g. --problem-option standard=iso3888-2; repeatable")
     s.add_argument("--speed", type=float, help="the problem's speed [m/s] (default: the problem's own)")
-    s.add_argument("--params", help="parameter set (TOML) replacing the bundled one")
-    s.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help="override one parameter (SI value); repeatable")
-    s.add_argument("--method", help="equation formulation: lagrange or newton-euler (default: the model's own)")
-    _add_model_arguments(s)
-    s.add_argument("--out", required=True, help="output directory")
-    s.add_argument("--force", action="store_true", help="overwrite existing output")
+    _add_parameter_arguments(s)
     s.set_defaults(func=cmd_optimize)
 
     from camber.identification import identification_names
@@ -754,13 +760,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--model", help="the model whose parameters are identified (vehicle-handling)")
     s.add_argument("--problem-option", action="append", default=[], metavar="NAME=VALUE",
                    help="set one option, e.g. --problem-option estimate=C_f,C_r; repeatable")
-    s.add_argument("--params", help="parameter set (TOML) replacing the bundled one")
-    s.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                   help="override one parameter (SI value); repeatable")
-    s.add_argument("--method", help="equation formulation: lagrange or newton-euler (default: the model's own)")
-    _add_model_arguments(s)
-    s.add_argument("--out", required=True, help="output directory")
-    s.add_argument("--force", action="store_true", help="overwrite existing output")
+    _add_parameter_arguments(s)
     s.set_defaults(func=cmd_identify)
 
     tire = sub.add_parser("tire", help="tyre models: evaluate a .tir file on a grid, or plot it")
