@@ -69,7 +69,7 @@ class Option:
                 return bool(value)
             if isinstance(d, int) and not isinstance(d, bool):
                 v = float(value)
-                if v != int(v):
+                if not math.isfinite(v) or v != int(v):
                     raise ValueError
                 return int(v)
             if isinstance(d, float) or d is None and self.choices is None:

@@ -122,6 +122,10 @@ def test_suspension_inertial_refuses_data_files_and_bad_options(capsys, runs_dir
     code, _, err = run(capsys, "identify", "suspension-inertial", "--problem-option", "samples=10",
                        "--out", str(tmp_path / "o2"))
     assert code == 2 and "'samples' must be at least 50" in err
+    for bad in ("samples=inf", "samples=nan", "noise=nan", "noise=inf"):
+        code, _, err = run(capsys, "identify", "suspension-inertial", "--problem-option", bad,
+                           "--out", str(tmp_path / "o4"))
+        assert code == 2 and f"option '{bad.split('=')[0]}'" in err and err.count("\n") == 1, (bad, err)
     code, _, err = run(capsys, "identify", "suspension-inertial", "--problem-option", "noise_level=1",
                        "--out", str(tmp_path / "o3"))
     assert code == 2 and "identification 'suspension-inertial'" in err and "noise_level" in err
