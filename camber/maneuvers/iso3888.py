@@ -5,20 +5,10 @@
 * ``'iso3888-2'`` (:class:`ObstacleAvoidance`): ISO 3888-2:2011 *... Part 2: Obstacle avoidance*
   (the "moose test").
 
-The track (Table 1 of each part; w = vehicle width [m], x along the track from the entry gate,
-y + left of the entry lane's centre line, the lane change to the left):
-
-=========  ==============================  ==============================================
- section    ISO 3888-1 (125 m)              ISO 3888-2 (61 m)
-=========  ==============================  ==============================================
- 1          15 m, width 1.1 w + 0.25        12 m, width 1.1 w + 0.25
- 2          30 m (free)                     13.5 m (free)
- 3          25 m, width 1.2 w + 0.25,       11 m, width w + 1, its right boundary 1 m left
-            lane offset 3.5 m               of section 1's left boundary
- 4          25 m (free)                     12.5 m (free)
- 5          15 m, width 1.3 w + 0.25        12 m, width 1.3 w + 0.25, at least 3 m
- 6          15 m, width 1.3 w + 0.25        -
-=========  ==============================  ==============================================
+The track is Table 1 of each part (section lengths, lane widths from the vehicle width w [m]; x
+along the track from the entry gate, y + left of the entry lane's centre line, the lane change to
+the left), tabulated and built once in :mod:`camber.codegen.tracks` for this manoeuvre and the
+minimum-time lane change.
 
 The exit lanes (sections 5 and 6) share the entry lane's right boundary.  The ISO 3888-1 lane
 offset of 3.5 m is taken between the right-hand boundaries of sections 1 and 3 (so section 3's
