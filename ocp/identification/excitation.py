@@ -13,9 +13,14 @@ and the data contain only the excited frequencies.  q, q' and q'' are linear in 
 
 :func:`optimize_excitation` chooses the coefficients that minimise the condition number of the base
 regressor, cond(Gamma_b) = sigma_max / sigma_min (objective log cond), with CasADi's ``nlpsol``
-(IPOPT, limited-memory Hessian); the condition number of any regressor callable is evaluated with
-NumPy and its gradient by central differences, so the regressor needs no CasADi form.  The limits
-are enforced at ``n_constraint_points`` equally spaced points of one period.
+(IPOPT, limited-memory Hessian).  The base set is fixed, by default the one identifiable in
+principle (:func:`identifiable_base`: SVD over random states in the limits), so the optimiser is
+rewarded for exciting every identifiable combination.  The condition number of any regressor
+callable is evaluated with NumPy; its gradient (:func:`excitation_objective`) is the exact derivative of
+the singular values (d sigma = u^T dGamma v) chained through the Fourier basis, with only the
+regressor's derivatives in the n independent states taken by central differences (6 n evaluations
+per gradient, independent of the number of coefficients), so the regressor needs no CasADi form.
+The limits are enforced at ``n_constraint_points`` equally spaced points of one period.
 
 Units: coordinates in m or rad, speeds in m/s or rad/s, accelerations in m/s^2 or rad/s^2,
 w_f in rad/s, t in s.
@@ -32,10 +37,11 @@ import numpy as np
 
 from camber.symbolic.errors import CamberError
 
-from .base_parameters import BaseParameters, qr_base, stack_regressor
+from .base_parameters import BaseParameters, null_columns, qr_base, random_states, stack_regressor, svd_base
 
 __all__ = ["FourierTrajectory", "ExcitationLimits", "ExcitationResult", "fourier_basis", "random_trajectory",
-           "limit_usage", "base_condition", "optimize_excitation"]
+           "limit_usage", "base_condition", "state_sensitivities", "excitation_objective", "CRITERIA", "identifiable_base",
+           "optimize_excitation"]
 
 
 def fourier_basis(t, frequency: float, n_harmonics: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -212,6 +218,22 @@ def _rest_project(c: np.ndarray, L: int, frequency: float) -> np.ndarray:
     return c
 
 
+def _within_limits(trajectory: FourierTrajectory, limits: ExcitationLimits, n_points: int = 4000) -> FourierTrajectory:
+    """Shrink the oscillation (a, b) about q0 so the limits hold on a fine grid, not only at the
+    constraint points of :func:`optimize_excitation` (between them a trajectory can exceed a
+    limit by a fraction of a per cent)."""
+    q, qd, qdd = trajectory(trajectory.times(n_points))
+    q0 = trajectory.q0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        up = np.where(limits.q_max > q0, (q - q0) / (limits.q_max - q0), np.inf)
+        down = np.where(q0 > limits.q_min, (q0 - q) / (q0 - limits.q_min), np.inf)
+    factor = max(float(np.max(up)), float(np.max(down)), float(np.max(np.abs(qd) / limits.qd_max)),
+                 float(np.max(np.abs(qdd) / limits.qdd_max)))
+    if not factor > 1.0 or not np.isfinite(factor):
+        return trajectory
+    return FourierTrajectory(q0, trajectory.a / factor, trajectory.b / factor, trajectory.frequency)
+
+
 def random_trajectory(limits: ExcitationLimits, n_harmonics: int, frequency: float, *, seed=None,
                       fill: float = 0.5, rest_start: bool = False) -> FourierTrajectory:
     """A random Fourier trajectory centred in the travel, scaled to use ``fill`` of the tightest limit.
@@ -296,15 +318,17 @@ class ExcitationResult:
     times : ndarray
         Sample times of the condition number [s].
     status : str
-        IPOPT's return status.
+        IPOPT's return status (last phase).
     iterations : int
-        IPOPT iterations.
+        IPOPT iterations (all phases).
     evaluations : int
-        Condition-number evaluations (objective and finite differences).
+        Condition-number evaluations (starts and objective).
     usage : dict
         :func:`limit_usage` of ``trajectory`` on a fine grid.
     seconds : float
         Wall time.
+    gradients : int
+        Gradient evaluations (6 n regressor evaluations each).
     """
 
     trajectory: FourierTrajectory
@@ -318,14 +342,172 @@ class ExcitationResult:
     evaluations: int
     usage: dict
     seconds: float
+    gradients: int = 0
+
+
+def _evaluate_regressor(regressor: Callable, q, qd, qdd, vectorized: bool) -> np.ndarray:
+    """K (N, m, p) of a regressor callable at N samples (see ``stack_regressor``)."""
+    if vectorized:
+        return np.asarray(regressor(q, qd, qdd), dtype=float)
+    return np.stack([np.asarray(regressor(q[k], qd[k], qdd[k]), dtype=float) for k in range(q.shape[0])])
+
+
+def state_sensitivities(regressor: Callable, q, qd, qdd, steps, *, vectorized: bool = True) -> np.ndarray:
+    """Derivatives of the regressor with respect to each independent state, by central differences.
+
+    Returns dK/dq_i, dK/dq'_i and dK/dq''_i at every sample: 6 n regressor evaluations, however
+    many Fourier coefficients the trajectory has (the chain rule to the coefficients is exact, see
+    :func:`excitation_objective`).
+
+    Parameters
+    ----------
+    regressor : callable
+        See :func:`~camber.ocp.identification.base_parameters.stack_regressor`.
+    q, qd, qdd : ndarray, shape (N, n)
+        States [m or rad, m/s or rad/s, m/s^2 or rad/s^2].
+    steps : (ndarray, ndarray, ndarray)
+        Difference steps of q, q', q'' per coordinate (each shape (n,), units of the state).
+    vectorized : bool
+        See ``stack_regressor``.
+
+    Returns
+    -------
+    ndarray, shape (3, n, N, m, p)
+        ``[kind, i, k, e, j]`` = dK_(k, e, j) / d(state ``kind`` of coordinate i at sample k), kind
+        0: q, 1: q', 2: q''.
+    """
+    states = [np.array(q, dtype=float), np.array(qd, dtype=float), np.array(qdd, dtype=float)]
+    n = states[0].shape[1]
+    out = None
+    for kind in range(3):
+        for i in range(n):
+            h = float(steps[kind][i])
+            plus = [s.copy() for s in states]
+            minus = [s.copy() for s in states]
+            plus[kind][:, i] += h
+            minus[kind][:, i] -= h
+            d = (_evaluate_regressor(regressor, *plus, vectorized) -
+                 _evaluate_regressor(regressor, *minus, vectorized)) / (2.0 * h)
+            if out is None:
+                out = np.empty((3, n) + d.shape)
+            out[kind, i] = d
+    return out
+
+
+CRITERIA = ("condition", "d-optimal")
+
+
+def excitation_objective(regressor: Callable, trajectory: FourierTrajectory, base: BaseParameters, times, *,
+                         criterion: str = "condition", steps=None,
+                         vectorized: bool = True) -> tuple[float, np.ndarray | None]:
+    """An excitation criterion along a trajectory and, with ``steps``, its gradient in the coefficients.
+
+    With Gamma_b = Gamma W = U S V^T (r singular values sigma_k), the criteria are
+
+    * ``'condition'``: f = log cond(Gamma_b) = log sigma_1 - log sigma_r (Swevers et al. 1997; seed
+      004 section 2.7);
+    * ``'d-optimal'``: f = -(1/r) sum_k log sigma_k = -(1/2r) log det(Gamma_b^T Gamma_b), which
+      raises every small singular value at once (useful while Gamma_b is nearly rank deficient,
+      where the condition number sees only the smallest).
+
+    Since d sigma_k = u_k^T dGamma_b v_k,  df/dx = sum_k w_k u_k^T (dGamma/dx) W v_k  with
+    w = (1/sigma_1, 0, ..., -1/sigma_r) or w_k = -1/(r sigma_k), and dGamma/dx follows from the state
+    sensitivities (:func:`state_sensitivities`) and the Fourier basis: q, q' and q'' are linear in
+    the coefficients x (:func:`fourier_basis`).  Exact but for the central differences of the state
+    sensitivities (valid while the singular values involved are simple).
+
+    Parameters
+    ----------
+    regressor : callable
+        See ``stack_regressor``.
+    trajectory : FourierTrajectory
+    base : BaseParameters
+        Base set whose regressor Gamma W is used.
+    times : array_like, shape (N,)
+        Sample times [s].
+    criterion : {'condition', 'd-optimal'}
+        The criterion (both dimensionless).
+    steps : (ndarray, ndarray, ndarray), optional
+        Difference steps of q, q', q'' (see :func:`state_sensitivities`); None: no gradient.
+    vectorized : bool
+        See ``stack_regressor``.
+
+    Returns
+    -------
+    f : float
+        The criterion (sigma_r floored at 1e-300 sigma_1 so it stays finite).
+    grad : ndarray, shape (n (1 + 2L),) or None
+        df/dx in the order of :meth:`FourierTrajectory.vector`.
+    """
+    if criterion not in CRITERIA:
+        raise CamberError(f"criterion: expected one of {', '.join(CRITERIA)}, got {criterion!r}")
+    times = np.atleast_1d(np.asarray(times, dtype=float))
+    q, qd, qdd = trajectory(times)
+    K = _evaluate_regressor(regressor, q, qd, qdd, vectorized)
+    N, m, p = K.shape
+    W = base.W if base.method == "svd" else np.eye(p)[:, list(base.independent)]
+    U, s, Vt = np.linalg.svd(K.reshape(N * m, p) @ W, full_matrices=False)
+    if not s[0] > 0:
+        raise CamberError("regressor: zero along the trajectory; nothing to excite")
+    s = np.maximum(s, 1e-300 * s[0])          # exactly rank deficient: a huge but finite objective
+    r = s.size
+    if criterion == "condition":
+        f = float(np.log(s[0] / s[-1]))
+        weights = {0: 1.0 / s[0], r - 1: -1.0 / s[-1]}
+    else:
+        f = float(-np.mean(np.log(s)))
+        weights = {k: -1.0 / (r * s[k]) for k in range(r)}
+    if steps is None:
+        return f, None
+    dK = state_sensitivities(regressor, q, qd, qdd, steps, vectorized=vectorized)     # (3, n, N, m, p)
+    ks = sorted(weights)
+    WV = W @ Vt[ks].T                                                                # (p, k)
+    Uk = U[:, ks].reshape(N, m, len(ks))
+    w = np.array([weights[k] for k in ks])
+    g_state = np.einsum("dinep,pk,nek,k->din", dK, WV, Uk, w, optimize=True)         # (3, n, N)
+    Bq, Bqd, Bqdd = fourier_basis(times, trajectory.frequency, trajectory.n_harmonics)
+    grad = g_state[0] @ Bq + g_state[1] @ Bqd + g_state[2] @ Bqdd                    # (n, 1 + 2L)
+    return f, grad.ravel()
+
+
+def identifiable_base(regressor: Callable, limits: ExcitationLimits, *, names=None, n_samples: int = 200,
+                      rtol: float | None = 1e-6, seed=0, vectorized: bool = True) -> BaseParameters:
+    """The base set identifiable in principle: SVD base of the regressor over random states in the limits.
+
+    States uniform in the travel, speed and acceleration box of ``limits``
+    (:func:`~camber.ocp.identification.base_parameters.random_states`); structurally null columns
+    dropped, columns scaled to unit norm, rank threshold sigma_j > ``rtol`` sigma_1.  A trajectory
+    whose base regressor in this set is well conditioned excites every identifiable combination;
+    one that misses some has cond = inf (or huge), which is what :func:`optimize_excitation` corrects.
+
+    Parameters
+    ----------
+    regressor : callable
+        See ``stack_regressor``.
+    limits : ExcitationLimits
+        The box (SI units of the coordinates).
+    names : sequence of str, optional
+        Parameter names.
+    n_samples : int
+        Random states.
+    rtol : float or None
+        Relative singular-value threshold (None: machine rank).
+    seed : int, optional
+        Random seed.
+    vectorized : bool
+        See ``stack_regressor``.
+    """
+    G, _ = stack_regressor(regressor, *random_states(n_samples, (limits.q_min, limits.q_max), limits.qd_max,
+                                                     limits.qdd_max, seed=seed), vectorized=vectorized)
+    return svd_base(G, names, rtol=rtol, null=null_columns(G), scale_columns=True)
 
 
 class _LogCond(ca.Callback):
-    """CasADi callback: x -> log cond(Gamma_b(x)), Jacobian by central differences."""
+    """CasADi callback: x -> log cond(Gamma_b(x)); its Jacobian from :func:`excitation_objective`."""
 
-    def __init__(self, objective, n, step):
+    def __init__(self, value, gradient, n):
         ca.Callback.__init__(self)
-        self._objective, self._n, self._step = objective, n, step
+        self._value, self._gradient, self._n = value, gradient, n
         self._jac = None
         self.construct("log_cond", {"enable_fd": False})
 
@@ -342,20 +524,20 @@ class _LogCond(ca.Callback):
         return ca.Sparsity.dense(1, 1)
 
     def eval(self, arg):
-        return [self._objective(np.array(arg[0]).ravel())]
+        return [self._value(np.array(arg[0]).ravel())]
 
     def has_jacobian(self):
         return True
 
     def get_jacobian(self, name, inames, onames, opts):
-        self._jac = _LogCondJacobian(self._objective, self._n, self._step, name, opts)
+        self._jac = _LogCondJacobian(self._gradient, self._n, name, opts)
         return self._jac
 
 
 class _LogCondJacobian(ca.Callback):
-    def __init__(self, objective, n, step, name, opts):
+    def __init__(self, gradient, n, name, opts):
         ca.Callback.__init__(self)
-        self._objective, self._n, self._step = objective, n, step
+        self._gradient, self._n = gradient, n
         self.construct(name, opts)
 
     def get_n_in(self):
@@ -371,31 +553,31 @@ class _LogCondJacobian(ca.Callback):
         return ca.Sparsity.dense(1, self._n)
 
     def eval(self, arg):
-        x = np.array(arg[0]).ravel()
-        g = np.zeros(self._n)
-        for j in range(self._n):
-            h = self._step * max(1.0, abs(x[j]))
-            xp, xm = x.copy(), x.copy()
-            xp[j] += h
-            xm[j] -= h
-            g[j] = (self._objective(xp) - self._objective(xm)) / (2.0 * h)
-        return [ca.DM(g).T]
+        return [ca.DM(self._gradient(np.array(arg[0]).ravel())).T]
 
 
 def optimize_excitation(regressor: Callable, limits: ExcitationLimits, *, frequency: float, n_harmonics: int = 5,
-                        base: BaseParameters | None = None, start: FourierTrajectory | None = None,
-                        n_samples: int = 100, n_constraint_points: int | None = None, rest_start: bool = False,
-                        seed=0, max_iter: int = 60, fd_step: float = 1e-6, vectorized: bool = True,
-                        names=None) -> ExcitationResult:
+                        base: BaseParameters | str | None = None, start: FourierTrajectory | None = None,
+                        starts: int = 1, n_samples: int = 100, n_constraint_points: int | None = None,
+                        rest_start: bool = False, seed=0, max_iter: int = 60, fd_step: float = 1e-5,
+                        vectorized: bool = True, names=None, rtol: float | None = None,
+                        base_samples: int = 200, criterion: str = "condition",
+                        d_optimal_iter: int = 0) -> ExcitationResult:
     """Fourier excitation coefficients minimising cond(Gamma_b) within the limits (seed 004, section 2.7).
 
     Solves  min_x log cond(Gamma_b(q(x), q'(x), q''(x)))  subject to, at ``n_constraint_points``
     equally spaced times of one period, q_min <= q <= q_max, |q'| <= qd_max, |q''| <= qdd_max
-    (linear in x = (q0, a, b)) and, with ``rest_start``, q'(0) = q''(0) = 0; Gamma_b is the base
-    regressor of ``base`` at ``n_samples`` equally spaced times of one period.  CasADi ``nlpsol``
-    (IPOPT, limited-memory Hessian) with the objective and its central-difference gradient
-    evaluated in NumPy.  The best feasible point evaluated is returned, so the result is never
-    worse than the start.
+    (linear in x = (q0, a, b)) and, with ``rest_start``, q'(0) = q''(0) = 0; Gamma_b = Gamma W is
+    the regressor of a fixed base set at ``n_samples`` equally spaced times of one period.  By
+    default the base set is the one identifiable in principle (:func:`identifiable_base`, random
+    states in the limits), so a trajectory that leaves some identifiable combination unexcited is
+    penalised (its cond is huge) rather than measured on the fewer parameters it happens to excite.
+
+    CasADi ``nlpsol`` (IPOPT, limited-memory Hessian); the gradient is :func:`excitation_objective`'s
+    chain rule through the Fourier basis, which costs 6 n regressor evaluations (central
+    differences in the n independent states) whatever the number of coefficients.  The best of
+    ``starts`` random starts (or ``start``) is the initial point, and the best feasible point
+    evaluated is returned, so the result is never worse than the start.
 
     Parameters
     ----------
@@ -407,11 +589,16 @@ def optimize_excitation(regressor: Callable, limits: ExcitationLimits, *, freque
         Fundamental frequency w_f [rad/s].
     n_harmonics : int
         Harmonics L.
-    base : BaseParameters, optional
-        Base set (default: :func:`~camber.ocp.identification.base_parameters.qr_base` of the
-        regressor along the start trajectory, with ``names``).
+    base : BaseParameters or str, optional
+        The base set conditioned: a :class:`BaseParameters`; ``'identifiable'`` (default, also
+        None): :func:`identifiable_base` over ``base_samples`` random states with ``rtol``;
+        ``'start'``: :func:`~camber.ocp.identification.base_parameters.qr_base` of the regressor
+        along the start trajectory.
     start : FourierTrajectory, optional
-        Start (default :func:`random_trajectory` with ``seed``, half the tightest limit).
+        Start (default the best of ``starts`` :func:`random_trajectory` with seeds ``seed``,
+        ``seed + 1``, ..., half the tightest limit).
+    starts : int
+        Random starts tried when ``start`` is None (one objective evaluation each).
     n_samples : int
         Samples of one period for the condition number.
     n_constraint_points : int, optional
@@ -419,15 +606,27 @@ def optimize_excitation(regressor: Callable, limits: ExcitationLimits, *, freque
     rest_start : bool
         Impose zero speed and acceleration at t = 0.
     seed : int, optional
-        Seed of the random start.
+        Seed of the random starts and of the random states of the base.
     max_iter : int
         IPOPT iterations.
     fd_step : float
-        Relative central-difference step of the gradient.
+        Central-difference step of the state sensitivities, relative to the travel, speed and
+        acceleration limits.
     vectorized : bool
         See ``stack_regressor``.
     names : sequence of str, optional
         Parameter names for the default base set.
+    rtol : float, optional
+        Relative singular-value threshold of the default base set (None: machine rank).
+    base_samples : int
+        Random states of the default base set.
+    criterion : {'condition', 'd-optimal'}
+        The criterion minimised (:func:`excitation_objective`); the result is always the best
+        feasible point by condition number.
+    d_optimal_iter : int
+        IPOPT iterations of a first, D-optimal phase (0: none).  From a nearly rank-deficient
+        start the condition number sees only the smallest singular value; the D-optimal criterion
+        lifts all the small ones at once, then ``criterion`` refines.
 
     Returns
     -------
@@ -435,15 +634,38 @@ def optimize_excitation(regressor: Callable, limits: ExcitationLimits, *, freque
     """
     t0 = time.perf_counter()
     n, L = limits.n_coordinates, int(n_harmonics)
-    if start is None:
-        start = random_trajectory(limits, L, frequency, seed=seed, rest_start=rest_start)
-    if start.n_coordinates != n or start.n_harmonics != L or start.frequency != frequency:
+    if L < 1:
+        raise CamberError(f"n_harmonics: must be >= 1, got {n_harmonics}")
+    if int(starts) < 1:
+        raise CamberError(f"starts: must be >= 1, got {starts}")
+    if not fd_step > 0:
+        raise CamberError(f"fd_step: must be > 0, got {fd_step}")
+    if criterion not in CRITERIA:
+        raise CamberError(f"criterion: expected one of {', '.join(CRITERIA)}, got {criterion!r}")
+    if start is not None and (start.n_coordinates != n or start.n_harmonics != L or start.frequency != frequency):
         raise CamberError(f"start: expected {n} coordinates, {L} harmonics at {frequency} rad/s; got "
                           f"{start.n_coordinates}, {start.n_harmonics} at {start.frequency} rad/s")
-    times = start.times(n_samples)
-    if base is None:
-        G, _ = stack_regressor(regressor, *start(times), vectorized=vectorized)
-        base = qr_base(G, names)
+    candidates = [start] if start is not None else [
+        random_trajectory(limits, L, frequency, seed=None if seed is None else int(seed) + k, rest_start=rest_start)
+        for k in range(int(starts))]
+    times = candidates[0].times(n_samples)
+    if base is None or isinstance(base, str):
+        kind = "identifiable" if base is None else base
+        if kind == "identifiable":
+            base = identifiable_base(regressor, limits, names=names, n_samples=base_samples, rtol=rtol, seed=seed,
+                                     vectorized=vectorized)
+        elif kind == "start":
+            G, _ = stack_regressor(regressor, *candidates[0](times), vectorized=vectorized)
+            base = qr_base(G, names, rtol=rtol)
+        else:
+            raise CamberError(f"base: expected a BaseParameters, 'identifiable' or 'start', got {kind!r}")
+    steps = (fd_step * (limits.q_max - limits.q_min), fd_step * limits.qd_max, fd_step * limits.qdd_max)
+
+    def log_cond(traj):
+        return excitation_objective(regressor, traj, base, times, vectorized=vectorized)[0]
+
+    f_candidates = [log_cond(c) for c in candidates]
+    start = candidates[int(np.argmin(f_candidates))]
     n_c = 40 * L if n_constraint_points is None else int(n_constraint_points)
     Bq, Bqd, Bqdd = fourier_basis(start.times(n_c), frequency, L)
     eye = np.eye(n)
@@ -459,31 +681,41 @@ def optimize_excitation(regressor: Callable, limits: ExcitationLimits, *, freque
     x_start = start.vector()
     scale = np.maximum(np.abs(x_start), 1e-3 * max(np.max(np.abs(x_start)), 1e-12))
 
-    best = {"x": x_start, "f": np.inf}
-    count = [0]
+    best = {"x": x_start, "f": float(min(f_candidates))}          # by log cond, whatever the phase
+    count = {"f": len(candidates), "g": 0, "iter": 0}
     feas_tol = 1e-9 * np.maximum(1.0, np.abs(np.r_[lb, ub]).reshape(2, -1).max(axis=0))
-
-    def objective(z):
-        x = z * scale
-        count[0] += 1
-        traj = FourierTrajectory.from_vector(x, n, L, frequency)
-        f = float(np.log(base_condition(regressor, traj, base, times, vectorized=vectorized)))
-        g = A @ x
-        if f < best["f"] and np.all(g >= lb - feas_tol) and np.all(g <= ub + feas_tol):
-            best["x"], best["f"] = x, f
-        return f
-
-    f_start = objective(x_start / scale)
-    cb = _LogCond(objective, x_start.size, fd_step)
-    z = ca.MX.sym("z", x_start.size)
     As = ca.DM(A * scale[None, :])
-    solver = ca.nlpsol("excitation", "ipopt", {"x": z, "f": cb(z), "g": ca.mtimes(As, z)},
-                       {"ipopt.hessian_approximation": "limited-memory", "ipopt.max_iter": int(max_iter),
-                        "ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-6})
-    solver(x0=x_start / scale, lbg=lb, ubg=ub)
-    stats = solver.stats()
-    traj = FourierTrajectory.from_vector(best["x"], n, L, frequency)
-    return ExcitationResult(trajectory=traj, start=start, condition=float(np.exp(best["f"])),
-                            condition_start=float(np.exp(f_start)), base=base, times=times,
-                            status=str(stats.get("return_status", "")), iterations=int(stats.get("iter_count", 0)),
-                            evaluations=count[0], usage=limit_usage(traj, limits), seconds=time.perf_counter() - t0)
+    status = "not run"
+    phases = ([("d-optimal", int(d_optimal_iter))] if int(d_optimal_iter) > 0 else []) + [(criterion, int(max_iter))]
+    for phase, iterations in phases:
+        if iterations <= 0:
+            continue
+
+        def evaluate(z, grad, phase=phase):
+            x = z * scale
+            traj = FourierTrajectory.from_vector(x, n, L, frequency)
+            f, g = excitation_objective(regressor, traj, base, times, criterion=phase,
+                                        steps=steps if grad else None, vectorized=vectorized)
+            c = f if phase == "condition" else log_cond(traj)
+            gx = A @ x
+            if c < best["f"] and np.all(gx >= lb - feas_tol) and np.all(gx <= ub + feas_tol):
+                best["x"], best["f"] = x, c
+            count["g" if grad else "f"] += 1
+            return g * scale if grad else f
+
+        cb = _LogCond(lambda z: evaluate(z, False), lambda z: evaluate(z, True), x_start.size)
+        zs = ca.MX.sym("z", x_start.size)
+        solver = ca.nlpsol("excitation", "ipopt", {"x": zs, "f": cb(zs), "g": ca.mtimes(As, zs)},
+                           {"ipopt.hessian_approximation": "limited-memory", "ipopt.max_iter": iterations,
+                            "ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-6})
+        solver(x0=best["x"] / scale, lbg=lb, ubg=ub)
+        stats = solver.stats()
+        status = str(stats.get("return_status", ""))
+        count["iter"] += int(stats.get("iter_count", 0))
+    traj = _within_limits(FourierTrajectory.from_vector(best["x"], n, L, frequency), limits)
+    f_best = log_cond(traj)
+    return ExcitationResult(trajectory=traj, start=start, condition=float(np.exp(f_best)),
+                            condition_start=float(np.exp(min(f_candidates))), base=base, times=times,
+                            status=status, iterations=count["iter"],
+                            evaluations=count["f"], usage=limit_usage(traj, limits), seconds=time.perf_counter() - t0,
+                            gradients=count["g"])

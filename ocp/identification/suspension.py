@@ -67,7 +67,7 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
 from typing import Sequence
@@ -88,7 +88,8 @@ from .excitation import (ExcitationLimits, ExcitationResult, FourierTrajectory, 
 from .linear import CrossValidation, LinearEstimate, cross_validate, weighted_least_squares
 
 __all__ = ["SuspensionRig", "build_rig", "MethodResult", "SuspensionIdentification", "seed004_identification",
-           "INDEPENDENT", "EQUATIONS", "rig_trajectory", "stage_timings"]
+           "INDEPENDENT", "EQUATIONS", "rig_trajectory", "stage_timings", "RigMeasurement",
+           "identify_rig_measurements"]
 
 #: Independent coordinates, wheel order FL, FR: wheel-centre heights [m], wheel Euler parameter beta2 [-].
 INDEPENDENT = ("z_b4", "z_b16", "beta2_b4", "beta2_b16")
@@ -406,6 +407,70 @@ def rig_trajectory(rig: SuspensionRig, *, n_harmonics: int = 3, frequency: float
 
 # ------------------------------------------------------------------------------------- results
 @dataclass(frozen=True)
+class RigMeasurement:
+    """One rig run: the independent coordinates' motion and the measured loads (SI).
+
+    Attributes
+    ----------
+    q_ind, qd_ind, qdd_ind : numpy.ndarray, shape (N, 4)
+        :data:`INDEPENDENT` in wheel order FL, FR: wheel-centre heights z [m] (global z, up), the wheels'
+        Euler parameters beta2 [-]; their rates [m/s, 1/s] and accelerations [m/s^2, 1/s^2].
+    tau : numpy.ndarray, shape (N, 4)
+        Measured loads :data:`EQUATIONS`: F_z FL, F_z FR [N] (global z, up), T FL, T FR [N m] (about
+        the spin axes, on the wheel).
+    t : numpy.ndarray or None, shape (N,)
+        Times [s].
+    tau_true : numpy.ndarray or None, shape (N, 4)
+        Noise-free loads (virtual rig only; None for measured data, which have no truth).
+    name : str
+        Where the run comes from (a file name or ``rig_data``, ``validation_1`` ...).
+    """
+
+    q_ind: np.ndarray
+    qd_ind: np.ndarray
+    qdd_ind: np.ndarray
+    tau: np.ndarray
+    t: np.ndarray | None = None
+    tau_true: np.ndarray | None = None
+    name: str = ""
+
+    @property
+    def samples(self) -> int:
+        """Number of samples N."""
+        return int(np.shape(self.tau)[0])
+
+
+def _measurement(m, what: str) -> RigMeasurement:
+    """``m`` (a :class:`RigMeasurement`, an object with q_ind, qd_ind, qdd_ind, tau, or a 4-tuple of
+    them) checked: four finite (N, 4) arrays of one N."""
+    if isinstance(m, (tuple, list)):
+        if len(m) != 4:
+            raise CamberError(f"{what}: expected (q_ind, qd_ind, qdd_ind, tau), got {len(m)} items")
+        arrays, t, name = list(m), None, what
+    else:
+        try:
+            arrays = [m.q_ind, m.qd_ind, m.qdd_ind, m.tau]
+        except AttributeError:
+            raise CamberError(f"{what}: expected a RigMeasurement, RigData or (q_ind, qd_ind, qdd_ind, tau), "
+                              f"got {type(m).__name__}") from None
+        t, name = getattr(m, "t", None), str(getattr(m, "name", "") or getattr(m, "path", "") or what)
+    out = []
+    for label, a in zip(("q_ind", "qd_ind", "qdd_ind", "tau"), arrays):
+        a = np.asarray(a, dtype=float)
+        if a.ndim != 2 or a.shape[1] != 4:
+            cols = INDEPENDENT if label != "tau" else EQUATIONS
+            raise CamberError(f"{name}: {label}: expected shape (N, 4) for {', '.join(cols)}, got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise CamberError(f"{name}: {label}: contains NaN or inf")
+        out.append(a)
+    if len({a.shape[0] for a in out}) != 1:
+        raise CamberError(f"{name}: q_ind, qd_ind, qdd_ind and tau have different sample counts "
+                          f"({', '.join(str(a.shape[0]) for a in out)})")
+    tau_true = None if isinstance(m, (tuple, list)) else getattr(m, "tau_true", None)
+    return RigMeasurement(*out, t=None if t is None else np.asarray(t, float), tau_true=tau_true, name=name)
+
+
+@dataclass(frozen=True)
 class MethodResult:
     """One reduction method at one noise level.
 
@@ -421,21 +486,22 @@ class MethodResult:
         Method 2's elimination record (contributions, steps, threshold).
     estimate : LinearEstimate
         Weighted least-squares estimate of the base parameters with standard deviations.
-    reference : numpy.ndarray
+    reference : numpy.ndarray or None
         P phi_true, the base parameters of the true parameters (method 2: with the removed ones left
-        out, i.e. the values the reduced model would have if it were exact).
-    identification_error : float
+        out, i.e. the values the reduced model would have if it were exact).  None for measured data
+        (no truth), like the next three.
+    identification_error : float or None
         ||phi_b_hat - P phi_true|| / ||P phi_true|| [-].
-    max_z : float
+    max_z : float or None
         max_j |phi_b_hat_j - (P phi_true)_j| / std_j (inf when a std is 0).
-    within_3_sigma : float
+    within_3_sigma : float or None
         Fraction of base parameters within 3 std of P phi_true.
     fit_error : float
         ||tau - Gamma_b phi_b_hat|| / ||tau|| on the identification data [-].
     validation : list of CrossValidation
         Against the validation measurements (same noise level as the identification).
     validation_truth : list of CrossValidation
-        Against the noise-free validation loads (model error alone).
+        Against the noise-free validation loads (model error alone); empty for measured data.
     scale : numpy.ndarray
         Channel scales s_e (N, N, N m, N m): the estimates and errors are of the row-scaled
         equations (loads / s_e), so an RMS of ``noise`` is the noise level.
@@ -446,10 +512,10 @@ class MethodResult:
     base: BaseParameters
     elimination: Elimination | None
     estimate: LinearEstimate
-    reference: np.ndarray
-    identification_error: float
-    max_z: float
-    within_3_sigma: float
+    reference: np.ndarray | None
+    identification_error: float | None
+    max_z: float | None
+    within_3_sigma: float | None
     fit_error: float
     validation: list
     validation_truth: list
@@ -466,48 +532,56 @@ class MethodResult:
         return self.estimate.condition
 
     def row(self) -> dict:
-        """A flat record of the key numbers (JSON-friendly)."""
+        """A flat record of the key numbers (JSON-friendly); None where there is no truth (measured data)
+        or no validation set."""
+        def mean(cvs):
+            return float(np.mean([c.relative_error for c in cvs])) if cvs else None
+
+        rms = np.mean([c.rms_per_equation for c in self.validation], axis=0) if self.validation else None
         return {"method": self.method, "noise": self.noise, "n_base": self.n_base,
                 "n_removed": len(self.base.removed), "condition": self.condition,
                 "identification_error": self.identification_error, "max_z": self.max_z,
                 "within_3_sigma": self.within_3_sigma, "fit_error": self.fit_error,
-                "cv_relative_error": float(np.mean([c.relative_error for c in self.validation])),
-                "cv_truth_relative_error": float(np.mean([c.relative_error for c in self.validation_truth])),
-                "cv_rms_per_equation": np.mean([c.rms_per_equation for c in self.validation], axis=0).tolist(),
-                "cv_rms_per_equation_si": (np.mean([c.rms_per_equation for c in self.validation], axis=0)
-                                           * self.scale).tolist()}
+                "cv_relative_error": mean(self.validation),
+                "cv_truth_relative_error": mean(self.validation_truth),
+                "cv_rms_per_equation": None if rms is None else rms.tolist(),
+                "cv_rms_per_equation_si": None if rms is None else (rms * self.scale).tolist()}
 
 
 @dataclass(frozen=True)
 class SuspensionIdentification:
-    """Seed 004 identification: both methods with and without noise.  See :func:`seed004_identification`.
+    """Seed 004 identification: both methods with and without noise.  See :func:`seed004_identification`
+    (virtual rig) and :func:`identify_rig_measurements` (measured data: no truth, so ``phi_true``,
+    ``trajectory`` and ``agreement`` are None, one noise level, estimated from the fit).
 
     Attributes
     ----------
     names : tuple of str
         The 230 parameter names.
-    phi_true : numpy.ndarray
-        Design (true) values.
+    phi_true : numpy.ndarray or None
+        Design (true) values; None for measured data.
     null : tuple of int
         Structurally null columns.
     rank_over_samples : list of int
         Numerical rank of the non-null regressor on independent random state sets.
     excitation : ExcitationResult or None
         The excitation optimisation (None when not optimised).
-    trajectory : FourierTrajectory
-        Identification trajectory.
+    trajectory : FourierTrajectory or None
+        Identification trajectory (None for measured data).
     validation_trajectories : list of FourierTrajectory
     samples : int
-        Samples of the identification trajectory (one period).
+        Samples of the identification trajectory (one period) or of the measured identification set.
     noise : float
-        Relative noise level.
+        Relative noise level (measured data: estimated, sqrt(sigma_hat^2) of method 1's scaled equations).
     sigma : numpy.ndarray
-        Noise standard deviation per equation (N, N, N m, N m).
-    agreement : float
+        Noise standard deviation per equation (N, N, N m, N m) (measured data: given, or estimated
+        from method 1's residual per channel).
+    agreement : float or None
         max |D^-1 K phi_true - tau_forward| / max |tau_forward| per channel on the identification
-        data (regressor against the independent forward model).
+        data (regressor against the independent forward model); None for measured data.
     methods : dict
-        ``{(method, noise): MethodResult}`` for method in ('svd', 'elimination+svd') and noise in (0, noise).
+        ``{(method, noise): MethodResult}`` for method in ('svd', 'elimination+svd') and noise in (0, noise)
+        (measured data: the one estimated level).
     qr : BaseParameters
         QR-pivot base set (physical groupings, for the record).
     timings : dict
@@ -515,25 +589,35 @@ class SuspensionIdentification:
     rtol : float
         Rank threshold used (relative, on the row- and column-scaled regressor).
     scale : numpy.ndarray
-        Channel scales s_e [N, N, N m, N m] (RMS of the noise-free identification loads).
+        Channel scales s_e [N, N, N m, N m] (RMS of the noise-free identification loads; measured data:
+        of the measured loads, or the given sigmas).
+    measurements : tuple of RigMeasurement
+        The data: the identification set first, then the validation sets (what
+        :func:`camber.ocp.identification.rig_data.rig_data_csv` writes).
     """
 
     names: tuple
-    phi_true: np.ndarray
+    phi_true: np.ndarray | None
     null: tuple
     rank_over_samples: list
     excitation: ExcitationResult | None
-    trajectory: FourierTrajectory
+    trajectory: FourierTrajectory | None
     validation_trajectories: list
     samples: int
     noise: float
     sigma: np.ndarray
-    agreement: float
+    agreement: float | None
     methods: dict
     qr: BaseParameters
     timings: dict
     rtol: float
     scale: np.ndarray
+    measurements: tuple = ()
+
+    @property
+    def has_truth(self) -> bool:
+        """Whether the data come from the virtual rig with a known truth (False for measured data)."""
+        return self.phi_true is not None
 
     def method(self, name: str, noisy: bool) -> MethodResult:
         """The result of method ``'svd'`` or ``'elimination+svd'`` identified from noisy or clean data."""
@@ -547,16 +631,19 @@ class SuspensionIdentification:
         return [r.row() for r in self.methods.values()]
 
     @property
-    def paper_conclusion_holds(self) -> bool:
+    def paper_conclusion_holds(self) -> bool | None:
         """Whether method 2 predicts the noise-free validation loads better than method 1 when both
-        are identified from noisy data (the abstract's claim)."""
+        are identified from noisy data (the abstract's claim); None without a truth (measured data)."""
         m1, m2 = self.method("svd", True), self.method("elimination+svd", True)
+        if not (m1.validation_truth and m2.validation_truth):
+            return None
         return bool(np.mean([c.relative_error for c in m2.validation_truth])
                     < np.mean([c.relative_error for c in m1.validation_truth]))
 
     def to_json(self) -> str:
         """The key numbers as one JSON object."""
         return json.dumps({"samples": self.samples, "noise": self.noise, "sigma": self.sigma.tolist(),
+                           "has_truth": self.has_truth, "sources": [m.name for m in self.measurements],
                            "n_parameters": len(self.names), "n_null": len(self.null),
                            "rank_over_samples": self.rank_over_samples, "agreement": self.agreement,
                            "excitation_condition": None if self.excitation is None else self.excitation.condition,
@@ -566,49 +653,77 @@ class SuspensionIdentification:
                            "methods": self.rows(), "timings": self.timings})
 
     def report(self, groupings: int = 12) -> str:
-        """A readable text report: model, excitation, base sets, errors, conclusion, timings.
+        """A readable text report: model, excitation or data, base sets, errors, conclusion, timings.
+
+        Measured data (no truth): the columns against the truth are shown as ``-`` and the paper's
+        conclusion is not assessed; the quality is the fit residual, the standard deviations and the
+        cross-validation on the validation sets.
 
         Parameters
         ----------
         groupings : int
             How many QR-pivot groupings to print (all: ``len(self.qr.combinations())``).
         """
+        def cell(v, width: int, spec: str) -> str:
+            return f"{'-':>{width}s}" if v is None else f"{v:>{width}{spec}}"
+
         L = []
         L.append("seed 004 identification: push-rod front suspension (illustrative geometry), 22 bodies, 4 DOF")
         L.append(f"parameters {len(self.names)} (220 inertial + {len(self.names) - 220} spring/damper); "
                  f"structurally null {len(self.null)}; base rank over random samples {self.rank_over_samples}")
-        L.append(f"identification trajectory: {self.samples} samples over one period "
-                 f"({self.trajectory.period:.3g} s, {self.trajectory.n_harmonics} harmonics); "
-                 f"{len(self.validation_trajectories)} validation trajectories at "
-                 + ", ".join(f"{t.frequency / _TWO_PI:.3g} Hz" for t in self.validation_trajectories))
+        if self.trajectory is not None:
+            L.append(f"identification trajectory: {self.samples} samples over one period "
+                     f"({self.trajectory.period:.3g} s, {self.trajectory.n_harmonics} harmonics); "
+                     f"{len(self.validation_trajectories)} validation trajectories at "
+                     + ", ".join(f"{t.frequency / _TWO_PI:.3g} Hz" for t in self.validation_trajectories))
+        else:
+            names = [m.name for m in self.measurements]
+            L.append(f"measured data (no truth): identification set {names[0] if names else '?'} ({self.samples} "
+                     f"samples); validation sets: {', '.join(names[1:]) or 'none'}")
         if self.excitation is not None:
             e = self.excitation
             L.append(f"excitation optimisation: cond(Gamma_b) {e.condition_start:.4g} -> {e.condition:.4g} "
                      f"({e.iterations} iterations, {e.evaluations} evaluations, {e.seconds:.1f} s, "
                      f"{e.times.size} samples)")
-        L.append(f"regressor vs Lagrange-multiplier forward model: max relative difference {self.agreement:.2e}")
-        L.append(f"noise: sigma = {self.noise:g} x RMS per channel = "
-                 + ", ".join(f"{n} {s:.4g}" for n, s in zip(EQUATIONS, self.sigma)))
+        if self.agreement is not None:
+            L.append(f"regressor vs Lagrange-multiplier forward model: max relative difference {self.agreement:.2e}")
+        if self.has_truth:
+            L.append(f"noise: sigma = {self.noise:g} x RMS per channel = "
+                     + ", ".join(f"{n} {s:.4g}" for n, s in zip(EQUATIONS, self.sigma)))
+        else:
+            L.append(f"rows scaled by s_e = " + ", ".join(f"{n} {s:.4g}" for n, s in zip(EQUATIONS, self.scale))
+                     + f"; noise estimated from method 1's residual: {self.noise:.4g} x s_e, sigma = "
+                     + ", ".join(f"{n} {s:.4g}" for n, s in zip(EQUATIONS, self.sigma)))
         L.append("")
-        L.append(f"{'method':>16s} {'noise':>6s} {'n_b':>4s} {'cond':>10s} {'id err':>10s} {'max|z|':>8s} "
+        L.append(f"{'method':>16s} {'noise':>9s} {'n_b':>4s} {'cond':>10s} {'id err':>10s} {'max|z|':>8s} "
                  f"{'in 3sig':>7s} {'fit err':>9s} {'cv err':>9s} {'cv truth':>9s}")
         for r in self.rows():
-            L.append(f"{r['method']:>16s} {r['noise']:>6.3g} {r['n_base']:>4d} {r['condition']:>10.4g} "
-                     f"{r['identification_error']:>10.3e} {r['max_z']:>8.3g} {r['within_3_sigma']:>7.3f} "
-                     f"{r['fit_error']:>9.3e} {r['cv_relative_error']:>9.3e} {r['cv_truth_relative_error']:>9.3e}")
+            L.append(f"{r['method']:>16s} {r['noise']:>9.3g} {r['n_base']:>4d} {r['condition']:>10.4g} "
+                     f"{cell(r['identification_error'], 10, '.3e')} {cell(r['max_z'], 8, '.3g')} "
+                     f"{cell(r['within_3_sigma'], 7, '.3f')} {r['fit_error']:>9.3e} "
+                     f"{cell(r['cv_relative_error'], 9, '.3e')} {cell(r['cv_truth_relative_error'], 9, '.3e')}")
         L.append("(id err: ||phi_b_hat - P phi_true|| / ||P phi_true||; cv err: relative error on the validation "
-                 "measurements; cv truth: on the noise-free validation loads)")
+                 "measurements; cv truth: on the noise-free validation loads; '-': no truth or no validation set)")
         m2 = self.method("elimination+svd", True)
         el = m2.elimination
         L.append("")
-        L.append(f"method 2 (noisy data): measure max_e ||Gamma_e,j phi_ref,j|| / ||tau_e||, accept while the "
-                 f"weighted relative prediction error <= {el.threshold:.4g} (full model {el.error_full:.4g}); "
-                 f"removed {len(el.removed)}, final error {el.error:.4g}")
-        verdict = "HOLDS" if self.paper_conclusion_holds else "DOES NOT HOLD"
+        L.append(f"method 2 ({'noisy' if self.has_truth else 'measured'} data): measure max_e ||Gamma_e,j "
+                 f"phi_ref,j|| / ||tau_e|| (phi_ref: design values), accept while the weighted relative prediction "
+                 f"error <= {el.threshold:.4g} (full model {el.error_full:.4g}); removed {len(el.removed)}, final "
+                 f"error {el.error:.4g}")
         m1 = self.method("svd", True)
-        L.append(f"paper's conclusion (method 2 more robust with noise) {verdict} on this model: validation error "
-                 f"against the truth {np.mean([c.relative_error for c in m1.validation_truth]):.3e} (method 1) vs "
-                 f"{np.mean([c.relative_error for c in m2.validation_truth]):.3e} (method 2)")
+        holds = self.paper_conclusion_holds
+        if holds is None:
+            r1, r2 = m1.row()["cv_relative_error"], m2.row()["cv_relative_error"]
+            cv = ("no validation set" if r1 is None else
+                  f"validation error on the measured validation sets {r1:.3e} (method 1) vs {r2:.3e} (method 2)")
+            L.append(f"paper's conclusion (method 2 more robust with noise) not assessed: measured data have no truth; "
+                     + cv)
+        else:
+            verdict = "HOLDS" if holds else "DOES NOT HOLD"
+            L.append(f"paper's conclusion (method 2 more robust with noise) {verdict} on this model: validation "
+                     f"error against the truth {np.mean([c.relative_error for c in m1.validation_truth]):.3e} "
+                     f"(method 1) vs {np.mean([c.relative_error for c in m2.validation_truth]):.3e} (method 2)")
         L.append("")
         L.append(f"QR-pivot groupings (rank {self.qr.rank}), first {groupings}:")
         L.extend("  " + c for c in self.qr.combinations(4)[:groupings])
@@ -619,8 +734,9 @@ class SuspensionIdentification:
 
 # ------------------------------------------------------------------------------ identification
 def _evaluate(rig: SuspensionRig, traj: FourierTrajectory, samples: int, timings: dict | None = None,
-              prefix: str = ""):
-    """(Gamma (4N, p), tau (N, 4)) along a trajectory, recording stage timings."""
+              prefix: str = "", return_independent: bool = False):
+    """(Gamma (4N, p), tau (N, 4)) along a trajectory, recording stage timings; with
+    ``return_independent`` also (t, q_ind, qd_ind, qdd_ind), the times [s] and independent coordinates."""
     t = traj.times(samples)
     q_ind, qd_ind, qdd_ind = traj(t)
     s = rig.system
@@ -638,35 +754,95 @@ def _evaluate(rig: SuspensionRig, traj: FourierTrajectory, samples: int, timings
     if timings is not None:
         for k, name in enumerate(("positions", "velocities", "accelerations", "regressor", "forward")):
             timings[prefix + name] = timings.get(prefix + name, 0.0) + stamps[k + 1] - stamps[k]
+    if return_independent:
+        return K.reshape(-1, K.shape[2]), tau, (t, q_ind, qd_ind, qdd_ind)
     return K.reshape(-1, K.shape[2]), tau
 
 
 def _fit(method: str, noise: float, base: BaseParameters, elim, G, y, phi_true, val, scale) -> MethodResult:
     """WLS of the base parameters on row-scaled data (rows divided by the channel scale s_e, so unit weights
-    are the weights 1/sigma_e^2 up to a constant) and cross-validation."""
+    are the weights 1/sigma_e^2 up to a constant) and cross-validation.
+
+    ``phi_true`` None (measured data): no reference, no errors against a truth.  ``val`` holds
+    (Gamma_v, y_measured, y_true or None) per validation set; the clean runs (noise 0) of the virtual rig
+    are validated on the true loads, every other run on the measured ones.
+    """
     Gb = base.regressor(G)
     est = weighted_least_squares(Gb, y, names=base.base_names, n_equations=4)
-    ref = base.values(phi_true)
-    err = est.values - ref
-    with np.errstate(divide="ignore", invalid="ignore"):
-        z = np.abs(err) / est.std
-    z = np.where(np.isnan(z), 0.0, z)
     res = y - Gb @ est.values
     vals, truths = [], []
     for Gv, yv_noisy, yv_clean in val:
         Gvb = base.regressor(Gv)
-        vals.append(cross_validate(est, Gvb, yv_noisy if noise > 0 else yv_clean, n_equations=4))
-        truths.append(cross_validate(est, Gvb, yv_clean, n_equations=4))
+        vals.append(cross_validate(est, Gvb, yv_noisy if (noise > 0 or yv_clean is None) else yv_clean,
+                                   n_equations=4))
+        if yv_clean is not None:
+            truths.append(cross_validate(est, Gvb, yv_clean, n_equations=4))
+    ref = id_err = max_z = within = None
+    if phi_true is not None:
+        ref = base.values(phi_true)
+        err = est.values - ref
+        with np.errstate(divide="ignore", invalid="ignore"):
+            z = np.abs(err) / est.std
+        z = np.where(np.isnan(z), 0.0, z)
+        id_err = float(np.linalg.norm(err) / np.linalg.norm(ref))
+        max_z, within = float(z.max()), float(np.mean(z <= 3.0))
     return MethodResult(method=method, noise=noise, base=base, elimination=elim, estimate=est, reference=ref,
-                        identification_error=float(np.linalg.norm(err) / np.linalg.norm(ref)),
-                        max_z=float(z.max()), within_3_sigma=float(np.mean(z <= 3.0)),
+                        identification_error=id_err, max_z=max_z, within_3_sigma=within,
                         fit_error=float(np.linalg.norm(res) / np.linalg.norm(y)), validation=vals,
                         validation_truth=truths, scale=scale)
 
 
+def _structure(rig: SuspensionRig, scaled, seed: int, null_samples: int, rank_draws: int, rtol: float,
+               timings: dict) -> tuple[tuple, list, np.ndarray]:
+    """Structurally null columns, the base rank over random states (section 2.6, item 1) and the
+    stacked row-scaled regressor on the first draw (4 ``null_samples`` x 230).
+
+    Model-side only (no data): the row-scaled regressor ``scaled`` on ``null_samples`` random states
+    uniform in the travel, speed and acceleration box of :attr:`SuspensionRig.limits`, and on
+    ``rank_draws`` further draws (seeds ``seed + 1`` ...).
+    """
+    lim = rig.limits
+    box = ((lim.q_min, lim.q_max), lim.qd_max, lim.qdd_max)
+    t0 = time.perf_counter()
+    G_r, _ = stack_regressor(scaled, *random_states(null_samples, *box, seed=seed))
+    null = tuple(int(j) for j in null_columns(G_r))
+    ranks = [svd_base(stack_regressor(scaled, *random_states(null_samples, *box, seed=seed + 1 + d))[0], rig.names,
+                      null=null, rtol=rtol, scale_columns=True).rank for d in range(int(rank_draws))]
+    timings["null_and_rank"] = time.perf_counter() - t0
+    return null, ranks, G_r
+
+
+def _identify(names, Gs, levels, val, *, scale, null, rtol: float, margin: float, phi_true, phi_ref,
+              timings: dict):
+    """The fitting part shared by the virtual rig and measured data: method 1 (SVD), method 2
+    (elimination, then SVD), QR groupings, WLS and cross-validation of each, on row-scaled data.
+
+    ``levels`` lists (noise level, y) pairs, y the row-scaled loads (4N,); a level None (measured data)
+    becomes the noise estimated from method 1's fit, sqrt(sigma_hat^2) of the scaled equations.
+    Returns (base of method 1, QR base, {(method, level): MethodResult}).
+    """
+    t0 = time.perf_counter()
+    base1 = svd_base(Gs, names, null=null, rtol=rtol, scale_columns=True)
+    timings["svd"] = time.perf_counter() - t0
+    qr = qr_base(Gs, names, null=null, rtol=rtol, scale_columns=True)
+    methods = {}
+    for lev, y in levels:
+        t0 = time.perf_counter()
+        m1 = _fit("svd", 1.0 if lev is None else lev, base1, None, Gs, y, phi_true, val, scale)
+        if lev is None:
+            lev = float(np.sqrt(m1.estimate.residual_variance))
+            m1 = replace(m1, noise=lev)
+        methods[("svd", lev)] = m1
+        el = eliminate_low_contribution(Gs, y, phi_ref, names, n_equations=4, rtol=rtol, null=null,
+                                        margin=margin, scale_columns=True)
+        methods[("elimination+svd", lev)] = _fit("elimination+svd", lev, el.base, el, Gs, y, phi_true, val, scale)
+        timings[f"identification_noise_{lev:g}"] = time.perf_counter() - t0
+    return base1, qr, methods
+
+
 def seed004_identification(samples: int = 2000, noise: float = 0.01, seed: int = 0, *,
                            rig: SuspensionRig | None = None, n_harmonics: int = 3, frequency: float = _TWO_PI,
-                           optimize: bool = True, optimize_samples: int = 40, max_iter: int = 8,
+                           optimize: bool = True, optimize_samples: int = 40, max_iter: int = 20, d_optimal_iter: int = 10,
                            validation: int = 2, validation_frequency: float = 0.8 * _TWO_PI,
                            rtol: float = 1e-6, margin: float = 0.005, null_samples: int = 100,
                            rank_draws: int = 3) -> SuspensionIdentification:
@@ -708,7 +884,10 @@ def seed004_identification(samples: int = 2000, noise: float = 0.01, seed: int =
     optimize_samples : int
         Samples of one period in the condition number during optimisation.
     max_iter : int
-        IPOPT iterations of the excitation optimisation.
+        IPOPT iterations of the excitation optimisation's condition-number phase.
+    d_optimal_iter : int
+        IPOPT iterations of its first, D-optimal phase (the start trajectory leaves some of the
+        identifiable combinations unexcited; the D-optimal criterion lifts them all at once).
     validation : int
         Number of validation trajectories (other seeds, fundamental ``validation_frequency``).
     validation_frequency : float
@@ -741,7 +920,6 @@ def seed004_identification(samples: int = 2000, noise: float = 0.01, seed: int =
         timings.update(rig.timings)
     rng = np.random.default_rng(seed)
     lim = rig.limits
-    box = ((lim.q_min, lim.q_max), lim.qd_max, lim.qdd_max)
 
     # excitation start and the channel scales s_e
     start = rig_trajectory(rig, n_harmonics=n_harmonics, frequency=frequency, seed=seed)
@@ -752,26 +930,22 @@ def seed004_identification(samples: int = 2000, noise: float = 0.01, seed: int =
         return rig.regressor_ind(q_ind, qd_ind, qdd_ind) / scale[None, :, None]
 
     # structurally null columns and rank stability over random states (section 2.6, item 1)
-    t0 = time.perf_counter()
-    G_r, _ = stack_regressor(scaled, *random_states(null_samples, *box, seed=seed))
-    null = tuple(int(j) for j in null_columns(G_r))
-    ranks = [svd_base(stack_regressor(scaled, *random_states(null_samples, *box, seed=seed + 1 + d))[0], rig.names,
-                      null=null, rtol=rtol, scale_columns=True).rank for d in range(int(rank_draws))]
-    timings["null_and_rank"] = time.perf_counter() - t0
+    null, ranks, G_r = _structure(rig, scaled, seed, null_samples, rank_draws, rtol, timings)
 
     exc = None
     traj = start
     if optimize:
         t0 = time.perf_counter()
-        Gs, _ = stack_regressor(scaled, *start(start.times(optimize_samples)))
-        base0 = svd_base(Gs, rig.names, null=null, rtol=rtol, scale_columns=True)
+        # the base identifiable in principle (random states): the excitation must excite all of it
+        base0 = svd_base(G_r, rig.names, null=null, rtol=rtol, scale_columns=True)
         exc = optimize_excitation(scaled, lim, frequency=frequency, n_harmonics=n_harmonics, base=base0,
-                                  start=start, n_samples=optimize_samples, max_iter=max_iter, seed=seed)
+                                  start=start, n_samples=optimize_samples, max_iter=max_iter,
+                                  d_optimal_iter=d_optimal_iter, seed=seed)
         traj = exc.trajectory
         timings["excitation"] = time.perf_counter() - t0
 
     # data: identification and validation, row-scaled
-    G, tau = _evaluate(rig, traj, samples, timings)
+    G, tau, ind = _evaluate(rig, traj, samples, timings, return_independent=True)
     agreement = float(np.max(np.abs((G @ rig.phi_true).reshape(-1, 4) - tau) / np.abs(tau).max(axis=0)))
     scale = np.sqrt(np.mean(tau ** 2, axis=0))
     rows = np.tile(scale, samples)
@@ -779,34 +953,131 @@ def seed004_identification(samples: int = 2000, noise: float = 0.01, seed: int =
     sigma = noise * scale
     y_clean = tau.ravel() / rows
     y_noisy = y_clean + noise * rng.standard_normal(y_clean.size)
+    measurements = [RigMeasurement(ind[1], ind[2], ind[3], (y_noisy * rows).reshape(-1, 4), t=ind[0], tau_true=tau,
+                                   name="rig_data")]
     vtraj = [rig_trajectory(rig, n_harmonics=n_harmonics, frequency=validation_frequency, seed=seed + 101 + k)
              for k in range(int(validation))]
     val = []
-    for vt in vtraj:
+    for k, vt in enumerate(vtraj):
         nv = max(samples // 2, 60)
-        Gv, tv = _evaluate(rig, vt, nv, timings, prefix="validation_")
+        Gv, tv, vind = _evaluate(rig, vt, nv, timings, prefix="validation_", return_independent=True)
         rv = np.tile(scale, nv)
         yv = tv.ravel() / rv
-        val.append((Gv / rv[:, None], yv + noise * rng.standard_normal(yv.size), yv))
+        yv_noisy = yv + noise * rng.standard_normal(yv.size)
+        val.append((Gv / rv[:, None], yv_noisy, yv))
+        measurements.append(RigMeasurement(vind[1], vind[2], vind[3], (yv_noisy * rv).reshape(-1, 4), t=vind[0],
+                                           tau_true=tv, name=f"validation_{k + 1}"))
 
-    t0 = time.perf_counter()
-    base1 = svd_base(Gs, rig.names, null=null, rtol=rtol, scale_columns=True)
-    timings["svd"] = time.perf_counter() - t0
-    qr = qr_base(Gs, rig.names, null=null, rtol=rtol, scale_columns=True)
-    methods = {}
-    for lev in [0.0] + ([float(noise)] if noise > 0 else []):
-        y = y_noisy if lev > 0 else y_clean
-        t0 = time.perf_counter()
-        methods[("svd", lev)] = _fit("svd", lev, base1, None, Gs, y, rig.phi_true, val, scale)
-        el = eliminate_low_contribution(Gs, y, rig.phi_true, rig.names, n_equations=4, rtol=rtol, null=null,
-                                        margin=margin, scale_columns=True)
-        methods[("elimination+svd", lev)] = _fit("elimination+svd", lev, el.base, el, Gs, y, rig.phi_true, val,
-                                                 scale)
-        timings[f"identification_noise_{lev:g}"] = time.perf_counter() - t0
+    levels = [(0.0, y_clean)] + ([(float(noise), y_noisy)] if noise > 0 else [])
+    _, qr, methods = _identify(rig.names, Gs, levels, val, scale=scale, null=null, rtol=rtol, margin=margin,
+                               phi_true=rig.phi_true, phi_ref=rig.phi_true, timings=timings)
     return SuspensionIdentification(names=rig.names, phi_true=rig.phi_true, null=null, rank_over_samples=ranks,
                                     excitation=exc, trajectory=traj, validation_trajectories=vtraj,
                                     samples=samples, noise=float(noise), sigma=sigma, agreement=agreement,
-                                    methods=methods, qr=qr, timings=timings, rtol=rtol, scale=scale)
+                                    methods=methods, qr=qr, timings=timings, rtol=rtol, scale=scale,
+                                    measurements=tuple(measurements))
+
+
+def identify_rig_measurements(rig: SuspensionRig, measured, validation: Sequence = (), *,
+                              noise_sigma: Sequence[float] | None = None, rtol: float = 1e-6, margin: float = 0.005,
+                              null_samples: int = 100, rank_draws: int = 3, seed: int = 0,
+                              phi_ref=None) -> SuspensionIdentification:
+    """Identify the base parameters from measured rig data (no truth): the fitting part of
+    :func:`seed004_identification` on given motions and loads.
+
+    The independent coordinates' motion of each set gives the states (positions by Newton on the
+    constraints, then q' = B q'_ind and the accelerations) and the regressor D^-1 K (section 2.5);
+    the rows of sample k, equation e are divided by s_e; then method 1 (SVD), method 2 (elimination
+    of low-contribution parameters, then SVD), QR groupings for the record, weighted least squares
+    with standard deviations (residual variance, Gautier & Khalil) and cross-validation on each
+    validation set (section 2.7).  There is no truth: the result's ``phi_true``, every error against
+    it and ``paper_conclusion_holds`` are None; the quality is the fit residual, the standard
+    deviations and the cross-validation.  The structurally null columns and the rank over random
+    states are the model's (random states in :attr:`SuspensionRig.limits`), not the data's.
+
+    Parameters
+    ----------
+    rig : SuspensionRig
+        From :func:`build_rig` (the geometry the data were measured on).
+    measured : RigMeasurement, RigData or (q_ind, qd_ind, qdd_ind, tau)
+        The identification set: :data:`INDEPENDENT` (N, 4) [m, m, -, -], their rates [m/s, 1/s] and
+        accelerations [m/s^2, 1/s^2], and the loads :data:`EQUATIONS` (N, 4) [N, N, N m, N m];
+        N >= 60.  Wheel order FL, FR; F_z along global z (ISO 8855, up), T about the spin axes.
+    validation : sequence of the same
+        Validation sets (other trajectories), predicted with the estimates.
+    noise_sigma : sequence of 4 float, optional
+        Known noise sigma of the loads [N, N, N m, N m]: the rows are then divided by sigma_e, so unit
+        weights are exactly w_e = 1 / sigma_e^2.  Default: s_e = RMS of channel e of the identification
+        loads (equal relative noise assumed), and sigma_e estimated from method 1's residual.
+    rtol : float
+        Relative singular-value threshold of the base rank (row- and column-scaled regressor).
+    margin : float
+        Method 2: allowed increase of the relative prediction error over the full model [-].
+    null_samples, rank_draws : int
+        Random states for the structurally null columns and each rank draw, and the number of draws.
+    seed : int
+        Seed of the random states.
+    phi_ref : array_like, shape (230,), optional
+        A-priori parameter values that rank the contributions in method 2 (default the geometry file's
+        design values :attr:`SuspensionRig.phi_true`; used only for the ranking, never as a truth).
+
+    Returns
+    -------
+    SuspensionIdentification
+        One noise level (the estimated relative level), both methods; ``measurements`` holds the sets.
+    """
+    if not 0 < rtol < 1:
+        raise CamberError(f"rtol: the relative singular-value threshold must be in (0, 1), got {rtol}")
+    m0 = _measurement(measured, "measured")
+    vsets = [_measurement(v, f"validation[{k}]") for k, v in enumerate(validation)]
+    N = m0.samples
+    if N < 60:
+        raise CamberError(f"{m0.name}: need at least 60 samples (got {N}); 4 equations each for up to "
+                          f"{rig.n_parameters} parameters")
+    for v in vsets:
+        if v.samples < 1:
+            raise CamberError(f"{v.name}: no samples")
+    if noise_sigma is None:
+        scale = np.sqrt(np.mean(m0.tau ** 2, axis=0))
+        for e, s_e in zip(EQUATIONS, scale):
+            if not s_e > 0:
+                raise CamberError(f"{m0.name}: load channel {e} is zero throughout; nothing to scale it by")
+    else:
+        scale = np.asarray(noise_sigma, dtype=float).ravel()
+        if scale.shape != (4,) or not np.all(np.isfinite(scale) & (scale > 0)):
+            raise CamberError(f"noise_sigma: expected 4 positive sigmas ({', '.join(EQUATIONS)}) [N, N, N m, N m], "
+                              f"got {noise_sigma!r}")
+    phi_ref = rig.phi_true if phi_ref is None else np.asarray(phi_ref, dtype=float)
+    if phi_ref.shape != (rig.n_parameters,):
+        raise CamberError(f"phi_ref: expected {rig.n_parameters} values, got shape {phi_ref.shape}")
+    timings: dict[str, float] = {}
+
+    def scaled(q_ind, qd_ind, qdd_ind):
+        return rig.regressor_ind(q_ind, qd_ind, qdd_ind) / scale[None, :, None]
+
+    null, ranks, _ = _structure(rig, scaled, seed, null_samples, rank_draws, rtol, timings)
+    t0 = time.perf_counter()
+    G = rig.regressor_ind(m0.q_ind, m0.qd_ind, m0.qdd_ind).reshape(-1, rig.n_parameters)
+    rows = np.tile(scale, N)
+    Gs, y = G / rows[:, None], m0.tau.ravel() / rows
+    val = []
+    for v in vsets:
+        rv = np.tile(scale, v.samples)
+        Gv = rig.regressor_ind(v.q_ind, v.qd_ind, v.qdd_ind).reshape(-1, rig.n_parameters)
+        val.append((Gv / rv[:, None], v.tau.ravel() / rv, None))
+    timings["regressor"] = time.perf_counter() - t0
+    _, qr, methods = _identify(rig.names, Gs, [(None, y)], val, scale=scale, null=null, rtol=rtol, margin=margin,
+                               phi_true=None, phi_ref=phi_ref, timings=timings)
+    (_, level), m1 = next(iter(methods.items()))
+    if noise_sigma is None:       # sigma_e = s_e x RMS of the scaled residual of equation e, dof-corrected
+        est = m1.estimate
+        sigma = scale * np.asarray(est.rms_per_equation) * np.sqrt(est.residual.size / est.dof)
+    else:
+        sigma = scale.copy()
+    return SuspensionIdentification(names=rig.names, phi_true=None, null=null, rank_over_samples=ranks,
+                                    excitation=None, trajectory=None, validation_trajectories=[], samples=N,
+                                    noise=level, sigma=sigma, agreement=None, methods=methods, qr=qr,
+                                    timings=timings, rtol=rtol, scale=scale, measurements=(m0, *vsets))
 
 
 def stage_timings(rig: SuspensionRig, samples: int = 10_000, *, seed: int = 0) -> dict[str, float]:

@@ -115,10 +115,11 @@ def test_suspension_derivatives_from_rig_files(capsys, tmp_path):
     assert (out / "residuals_bounce.png").stat().st_size > 0
 
 
-def test_suspension_inertial_refuses_data_files_and_bad_options(capsys, runs_dir, tmp_path):
+def test_suspension_inertial_refuses_a_handling_run_and_bad_options(capsys, runs_dir, tmp_path):
+    """A vehicle-handling run is not rig data: one line naming the file and the first missing column."""
     code, _, err = run(capsys, "identify", "suspension-inertial", "--data", str(runs_dir / "step.csv"),
                        "--out", str(tmp_path / "o"))
-    assert code == 2 and "virtual rig" in err and err.count("\n") == 1
+    assert code == 2 and "step.csv" in err and "z_FL" in err and err.count("\n") == 1, err
     code, _, err = run(capsys, "identify", "suspension-inertial", "--problem-option", "samples=10",
                        "--out", str(tmp_path / "o2"))
     assert code == 2 and "'samples' must be at least 50" in err

@@ -30,8 +30,8 @@ from camber.ocp.identification.base_parameters import (
     random_states,
     stack_regressor, structural_null_columns, svd_base)
 from camber.ocp.identification.excitation import (
-    ExcitationLimits, FourierTrajectory, base_condition, fourier_basis, limit_usage, optimize_excitation,
-    random_trajectory)
+    ExcitationLimits, FourierTrajectory, base_condition, excitation_objective, fourier_basis, identifiable_base,
+    limit_usage, optimize_excitation, random_trajectory, state_sensitivities)
 from camber.ocp.identification.linear import cross_validate, weighted_least_squares
 from camber.symbolic.errors import CamberError
 
@@ -236,6 +236,73 @@ def test_excitation_lowers_condition_number_within_limits(arm, excitation):
     np.testing.assert_array_equal(back.a, traj.a)
     Bq, _, _ = fourier_basis(t, W_F, 4)
     np.testing.assert_allclose(Bq @ v.reshape(2, 9)[1], q[:, 1], atol=1e-13)
+
+
+def test_identifiable_base_is_the_hand_base(arm):
+    """Random states in the limits excite all 8 hand-derived base parameters, and no more."""
+    base = identifiable_base(arm["regressor"], LIMITS, names=NAMES, seed=1)
+    assert base.rank == len(BASE_NAMES)
+    assert set(base.null) == {NAMES.index("m1")}
+    # the base values are a linear map of the hand base (Gamma W P = Gamma): P phi is constant on
+    # the null space of the regressor, e.g. along the m2 / mx1 / zz1 regrouping
+    d = np.zeros(10)
+    d[NAMES.index("m2")], d[NAMES.index("mx1")], d[NAMES.index("zz1")] = 1.0, -L1, -L1 ** 2
+    np.testing.assert_allclose(base.values(PHI_TRUE + 0.3 * d), base.values(PHI_TRUE), atol=1e-12)
+
+
+@pytest.mark.parametrize("criterion", ["condition", "d-optimal"])
+def test_excitation_gradient_against_finite_differences(arm, criterion):
+    """The chain-rule gradient (singular-value derivatives x state sensitivities x Fourier basis)
+    equals central differences of the criterion itself in every coefficient."""
+    base = identifiable_base(arm["regressor"], LIMITS, names=NAMES, seed=1)
+    traj = random_trajectory(LIMITS, 3, W_F, seed=2)
+    times = traj.times(50)
+    steps = (1e-6 * (LIMITS.q_max - LIMITS.q_min), 1e-6 * LIMITS.qd_max, 1e-6 * LIMITS.qdd_max)
+    f, g = excitation_objective(arm["regressor"], traj, base, times, criterion=criterion, steps=steps)
+    x = traj.vector()
+    fd = np.empty_like(x)
+    for j in range(x.size):
+        h = 1e-6 * max(1.0, abs(x[j]))
+        xp, xm = x.copy(), x.copy()
+        xp[j] += h
+        xm[j] -= h
+        fp = excitation_objective(arm["regressor"], FourierTrajectory.from_vector(xp, 2, 3, W_F), base, times,
+                                  criterion=criterion)[0]
+        fm = excitation_objective(arm["regressor"], FourierTrajectory.from_vector(xm, 2, 3, W_F), base, times,
+                                  criterion=criterion)[0]
+        fd[j] = (fp - fm) / (2 * h)
+    np.testing.assert_allclose(g, fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
+    if criterion == "condition":
+        assert f == pytest.approx(np.log(base_condition(arm["regressor"], traj, base, times)), rel=1e-12)
+
+
+def test_state_sensitivities_against_the_closed_form(arm):
+    """dK/dq'' is exact by central differences (the arm's K is affine in q''): a unit step in q''_2
+    changes K by exactly dK/dq''_2; dK/dq_1 agrees with a one-sided difference to O(h)."""
+    q, qd, qdd = random_states(5, Q_BOUNDS, 2.0, 10.0, seed=4)
+    dK = state_sensitivities(arm["regressor"], q, qd, qdd, (np.full(2, 1e-6), np.full(2, 1e-6), np.full(2, 0.5)))
+    qdd1 = qdd.copy()
+    qdd1[:, 1] += 1.0
+    np.testing.assert_allclose(dK[2, 1], arm["regressor"](q, qd, qdd1) - arm["regressor"](q, qd, qdd), atol=1e-9)
+    h = 1e-4
+    qp = q.copy()
+    qp[:, 0] += h
+    np.testing.assert_allclose(dK[0, 0], (arm["regressor"](qp, qd, qdd) - arm["regressor"](q, qd, qdd)) / h,
+                               atol=1e-3)
+
+
+def test_d_optimal_phase_then_condition(arm):
+    """A D-optimal first phase, then the condition number: still never worse than the start, and
+    better than it on this arm; the criteria are checked at the returned point."""
+    res = optimize_excitation(arm["regressor"], LIMITS, frequency=W_F, n_harmonics=3, names=NAMES, starts=2,
+                              n_samples=60, max_iter=6, d_optimal_iter=6, seed=7)
+    assert res.condition < res.condition_start
+    assert res.iterations > 6
+    assert res.condition == pytest.approx(base_condition(arm["regressor"], res.trajectory, res.base, res.times),
+                                          rel=1e-10)
+    assert max(res.usage.values()) <= 1.0 + 1e-9
+    with pytest.raises(CamberError, match="criterion"):
+        optimize_excitation(arm["regressor"], LIMITS, frequency=W_F, criterion="a-optimal")
 
 
 def test_rest_start_excitation(arm):

@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from camber.ocp.identification.base_parameters import random_states, stack_regressor, svd_base
-from camber.ocp.identification.excitation import limit_usage, optimize_excitation
+from camber.ocp.identification.excitation import (FourierTrajectory, excitation_objective, limit_usage,
+                                                  optimize_excitation, random_trajectory)
 from camber.ocp.identification.suspension import (EQUATIONS, INDEPENDENT, build_rig, rig_trajectory,
                                                   seed004_identification)
 from camber.symbolic.errors import CamberError
@@ -137,7 +138,34 @@ def test_both_methods_reported(result):
     assert len(result.qr.combinations()) == result.qr.rank == m1.n_base
 
 
-def test_excitation_optimisation_improves_condition(rig, result):
+def test_excitation_gradient_on_the_rig(rig, result):
+    """The excitation gradient through the closed-loop kinematics (positions by Newton, rates by the
+    velocity transformation) agrees with central differences of log cond itself."""
+    scale = result.scale
+
+    def reg(*a):
+        return rig.regressor_ind(*a) / scale[None, :, None]
+
+    G_r, _ = stack_regressor(reg, *random_states(80, *_box(rig), seed=0))
+    base = svd_base(G_r, rig.names, null=result.null, rtol=1e-6, scale_columns=True)
+    traj = random_trajectory(rig.limits, 6, 2 * np.pi, seed=14, fill=0.9)
+    times = traj.times(60)
+    lim = rig.limits
+    steps = (1e-5 * (lim.q_max - lim.q_min), 1e-5 * lim.qd_max, 1e-5 * lim.qdd_max)
+    f, g = excitation_objective(reg, traj, base, times, steps=steps)
+    assert np.exp(f) < 1e12                          # this start excites every identifiable combination
+    x = traj.vector()
+    for j in (0, 1, 8, 14, 27, 40):
+        h = 1e-5 * max(1e-2, abs(x[j]))
+        xp, xm = x.copy(), x.copy()
+        xp[j] += h
+        xm[j] -= h
+        fp = excitation_objective(reg, FourierTrajectory.from_vector(xp, 4, 6, traj.frequency), base, times)[0]
+        fm = excitation_objective(reg, FourierTrajectory.from_vector(xm, 4, 6, traj.frequency), base, times)[0]
+        assert g[j] == pytest.approx((fp - fm) / (2 * h), rel=2e-3, abs=2e-3 * np.abs(g).max()), j
+
+
+def test_excitation_optimisation_never_worse_and_within_limits(rig, result):
     scale = result.scale
     start = rig_trajectory(rig, n_harmonics=1, seed=5)
 
@@ -150,7 +178,7 @@ def test_excitation_optimisation_improves_condition(rig, result):
                               n_samples=20, max_iter=1)
     assert out.condition <= out.condition_start
     usage = limit_usage(out.trajectory, rig.limits)
-    assert max(usage.values()) <= 1.0 + 1e-6
+    assert max(usage.values()) <= 1.0 + 1e-9
 
 
 def test_bad_input(rig):
