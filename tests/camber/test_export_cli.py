@@ -55,3 +55,35 @@ def test_export_tyre_alone_matches_python(tmp_path, capsys):
             col = header.index(name)
             assert np.allclose(data[:, col], ref[name], rtol=1e-12, atol=1e-9), name
     capsys.readouterr()
+
+
+def test_export_fmu_cli_writes_a_valid_fmu_with_the_start_state(tmp_path, capsys):
+    """`camber export MODEL --fmu`: a valid FMI 3.0 FMU whose state start values are the initial state
+    at --speed and whose parameter start values are the parameter set's."""
+    import xml.etree.ElementTree as ET
+    import zipfile
+
+    from fmpy.validation import validate_fmu
+
+    import camber
+    from camber.maneuvers import initial_state
+
+    out = tmp_path / "fmu"
+    assert main(["export", "single_track", "--option", "tyre_model=linear", "--fmu", "--speed", "15", "--out", str(out)]) == 0
+    path = out / "single_track.fmu"
+    assert f"wrote {path}" in capsys.readouterr().out
+    assert validate_fmu(str(path)) == []
+    with zipfile.ZipFile(path) as z:
+        root = ET.fromstring(z.read("modelDescription.xml"))
+    assert root.get("fmiVersion") == "3.0"
+    starts = {v.get("name"): v.get("start") for v in root.find("ModelVariables")}
+    cm, _ = camber.compiled("single_track", tyre_model="linear")
+    x0 = initial_state(cm, 15.0)
+    for name, value in zip(cm.state_names, x0):
+        assert float(starts[name]) == float(value), name
+    for name, value in zip(cm.parameter_names, cm.defaults):
+        assert float(starts[name]) == float(value), name
+    assert main(["export", "single_track", "--option", "tyre_model=linear", "--fmu", "--out", str(out)]) == 2
+    assert "exists; use --force" in capsys.readouterr().err
+    assert main(["export", "quarter_car", "--fmu", "--bake-parameters", "--out", str(tmp_path / "b")]) == 2
+    assert "tunable" in capsys.readouterr().err
