@@ -1,4 +1,5 @@
-"""The front door to fitting: data file (or TyreData) in, fitted .tir (or TOML) and a report out.
+"""The front door to fitting: data file (CSV, TYDEX, FSAE TTC), DataFrame or TyreData in, fitted
+.tir (or TOML) and a report out.
 
 >>> result = camber.fit("rig.csv", model="mf61", mode="all", start="mf61_example.tir",
 ...                     out="fitted.tir", report="fit-report")
@@ -30,13 +31,16 @@ _FITTYP = {"mf52": 6, "mf61": 61, "mf62": 62}
 
 
 def _data(data, split: bool | None, progress) -> TyreData:
-    """Read the data; split a continuous rig log into steady sweeps (``split=True``, or ``None``
-    and the file has a time column) and keep the points inside the bins."""
+    """Read the data (a path, a pandas DataFrame with CSV column names, or TyreData); split a
+    continuous rig log into steady sweeps (``split=True``, or ``None`` and the data have a time
+    column: ``t``/``time`` in CSV, ``ET`` in FSAE TTC files, ``RUNTIME`` in TYDEX) and keep the
+    points inside the bins."""
     from camber.io.tyre_data import read_tyre_data, split_sweeps
 
     d = data if isinstance(data, TyreData) else read_tyre_data(data)
     timed = any("ignored column" in n and any(f"{t}" in n.split("column(s)")[-1].replace(",", " ").split()
-                                              for t in ("t", "time", "t_s", "time_s")) for n in d.notes)
+                                              for t in ("t", "time", "t_s", "time_s", "ET", "RUNTIME"))
+                for n in d.notes)   # ET: FSAE TTC elapsed time; RUNTIME: TYDEX run time
     if split or (split is None and timed):
         sweeps = split_sweeps(d)
         if progress is not None:
@@ -141,8 +145,10 @@ def fit(data, model: str = "mf61", mode: str = "all", start=None, out=None, repo
 
     Parameters
     ----------
-    data : path or TyreData
-        CSV file (see :func:`camber.io.tyre_data.read_tyre_data`) or data.
+    data : path, pandas.DataFrame or TyreData
+        A file read by :func:`camber.io.tyre_data.read_tyre_data` (``.csv``; TYDEX ``.tdx``;
+        FSAE TTC ``.dat``/``.mat`` in SAE axes, converted to ISO-W), a DataFrame whose columns
+        follow the CSV naming (unit suffixes honoured; read through the CSV path), or data.
     model : {'mf52', 'mf61', 'mf62', 'pacejka87', 'dugoff', 'segel', 'polynomial'}
     mode : str
         Magic Formula: 'fx0', 'fy0', 'mz0', 'combined', 'mx', 'my' or 'all' (MF-Tool order).

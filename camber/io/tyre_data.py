@@ -8,7 +8,11 @@ negative ``Fy``), ``gamma`` [rad], ``vx`` [m/s], ``p`` [Pa], ``phit`` [1/m]; for
 [N m].
 
 * :func:`read_tyre_data` reads a CSV file with the standard column names (any unit suffix that
-  :mod:`camber.io.table` understands) and reports every row it leaves out.
+  :mod:`camber.io.table` understands) and reports every row it leaves out; by suffix it also reads
+  TYDEX ``.tdx`` files (:mod:`camber.io.tydex`) and FSAE TTC ``.dat``/``.mat`` files in SAE axes
+  (:mod:`camber.io.ttc`), and it reads a pandas DataFrame with CSV column names through the CSV path.
+* :func:`checked_data` applies the same range checks to the columns of any reader;
+  :func:`source_unit_factor` converts the unit spellings of rig files (``N-m``, ``kph``, ``lb`` ...).
 * :func:`split_sweeps` bins a continuously recorded rig log (as consortia such as the FSAE TTC
   publish) by load, camber, pressure and speed, and drops the transitions.
 * :func:`synthetic_data` generates data from a .tir model, with noise, for tests, the demo and
@@ -37,7 +41,7 @@ from camber.ocp.fitting.data import CHANNELS, INPUTS, TyreData
 from camber.symbolic.errors import CamberError, CamberWarning, one_of
 from camber.symbolic.units import conversion_factor, dimension, known_units
 
-__all__ = ["read_tyre_data", "write_tyre_data", "accepted_suffixes", "Sweep", "SweepList", "split_sweeps",
+__all__ = ["read_tyre_data", "write_tyre_data", "checked_data", "source_unit_factor", "accepted_suffixes", "Sweep", "SweepList", "split_sweeps",
            "bin_table", "synthetic_data", "maalej1988_data", "doubtful_mask", "DOUBTFUL_PREFIX"]
 
 #: inputs every file must have
@@ -139,8 +143,19 @@ def _empty_columns(head: int, headers: list[str], numbered: list[tuple[int, str]
     return [h for h, g in zip(headers, good) if not g]
 
 
-def read_tyre_data(path: str | Path, *, channels: Iterable[str] | None = None) -> TyreData:
-    """Read measured tyre data from a CSV file.
+def read_tyre_data(path, *, channels: Iterable[str] | None = None) -> TyreData:
+    """Read measured tyre data from a CSV, TYDEX or FSAE TTC file, or a pandas DataFrame.
+
+    The reader is chosen by the file's suffix: ``.tdx`` is a TYDEX measurement file
+    (:func:`camber.io.tydex.read_tydex`), ``.dat`` and ``.mat`` are FSAE Tire Test Consortium files
+    in SAE axes (:func:`camber.io.ttc.read_ttc`, converted to ISO-W), anything else is CSV as
+    described below.  A :class:`pandas.DataFrame` whose columns follow the CSV naming is read
+    through the CSV path itself (the frame is rendered as CSV text with round-trip precision, so the
+    result equals that of the same table saved as CSV): line numbers are then the row position
+    plus 2, as in the CSV file with its header line.
+
+    Columns are named after the standard quantities, bare (SI) or with a unit suffix (the text after
+    the last underscore, converted by :mod:`camber.io.table`):
 
     Columns are named after the standard quantities, bare (SI) or with a unit suffix (the text after
     the last underscore, converted by :mod:`camber.io.table`):
@@ -161,15 +176,17 @@ def read_tyre_data(path: str | Path, *, channels: Iterable[str] | None = None) -
 
     Suffixes are single unit atoms, so a moment in lbf*ft or lbf*in must be converted before
     (``Mz_lbf*ft`` is rejected).  Only these names are read: source-specific names such as the
-    SAE slip ratio (``SR``, ``s``), ``SA``, ``FZ`` or ``IA`` are not recognised; rename the columns
+    SAE slip ratio (``SR``, ``s``), ``SA``, ``FZ`` or ``IA`` are not recognised in a CSV file (an
+    FSAE TTC ``.dat``/``.mat`` file is converted by :func:`camber.io.ttc.read_ttc`); rename the columns
     and convert SAE signs first (``kappa = -s``, ``alpha = -alpha_SAE``, ``Fy = -Fy_SAE``,
     ``Mz = -Mz_SAE``, ``My = -My_SAE``).  Other columns are ignored (listed in ``notes``) but must
     still be numeric, because the table reader checks every cell of a row.
 
     Parameters
     ----------
-    path : str or Path
-        The CSV file.  Lines starting with ``#`` are comments.
+    path : str, Path or pandas.DataFrame
+        The file (``.csv``: lines starting with ``#`` are comments; ``.tdx``; ``.dat``; ``.mat``),
+        or a DataFrame with CSV column names.
     channels : iterable of str, optional
         Measured channels to read (among Fx, Fy, Mx, My, Mz); default every one present.
 
@@ -197,8 +214,38 @@ def read_tyre_data(path: str | Path, *, channels: Iterable[str] | None = None) -
       ``|gamma| > pi/4``, ``p <= 0``.  Message: ``"<file>: left out N row(s) out of range
       (Fz < 0 at lines 5, 9; |alpha| > 90 deg at line 12)"``.
     """
+    if _is_frame(path):
+        return _read_csv_lines("DataFrame", _frame_lines(path), channels)
     path = Path(path)
-    numbered = _read_lines(path)           # the file is read and parsed once
+    suffix = path.suffix.lower()
+    if suffix == ".tdx":
+        from camber.io.tydex import read_tydex
+        return read_tydex(path, channels=channels)
+    if suffix in (".dat", ".mat"):
+        from camber.io.ttc import read_ttc
+        return read_ttc(path, channels=channels)
+    return _read_csv_lines(path, _read_lines(path), channels)   # the file is read and parsed once
+
+
+def _is_frame(obj) -> bool:
+    """True for a pandas DataFrame (checked without importing pandas)."""
+    return type(obj).__module__.split(".")[0] == "pandas" and hasattr(obj, "columns") and hasattr(obj, "to_csv")
+
+
+def _frame_lines(frame) -> list[tuple[int, str]]:
+    """The DataFrame as numbered CSV lines (header line 1), numbers with round-trip precision."""
+    import io
+
+    if frame.columns.duplicated().any():
+        dup = [str(c) for c in frame.columns[frame.columns.duplicated()]]
+        raise CamberError(f"DataFrame: column(s) {', '.join(dup)} given twice")
+    buf = io.StringIO()
+    frame.to_csv(buf, index=False, lineterminator="\n")   # float repr: exact round trip
+    return list(enumerate(buf.getvalue().splitlines(), start=1))
+
+
+def _read_csv_lines(path, numbered: list[tuple[int, str]], channels: Iterable[str] | None) -> TyreData:
+    """:func:`read_tyre_data` on the numbered non-comment lines of a CSV text."""
     head, headers = _header(path, numbered)
     headers = [h.strip() for h in headers]
     found = _check_headers(path, head, headers)
@@ -233,8 +280,34 @@ def read_tyre_data(path: str | Path, *, channels: Iterable[str] | None = None) -
         notes.append(f"{path}: ignored column(s) {', '.join(ignored)}")
     inputs = {k: table[k].copy() for k in INPUTS if k in found}
     outputs = {c: table[c].copy() for c in present}
-    lines = np.asarray(table.lines)
+    return checked_data(path, inputs, outputs, np.asarray(table.lines), notes)
 
+
+def checked_data(path, inputs: dict, outputs: dict, lines: np.ndarray, notes: list) -> TyreData:
+    """The range checks of :func:`read_tyre_data`, applied to SI, ISO-W columns from any reader.
+
+    Parameters
+    ----------
+    path : str or Path
+        Source named in the notes and messages.
+    inputs, outputs : dict of numpy.ndarray
+        Standard inputs (SI) and channels (SI, ISO-W), all of the same length.
+    lines : numpy.ndarray of int
+        Source line (or row) number of each point.
+    notes : list of str
+        Notes so far; the reports on zero loads and out-of-range rows are appended.
+
+    Returns
+    -------
+    TyreData
+        The points in range (rows out of range are left out and reported in ``notes``).
+
+    Raises
+    ------
+    CamberError
+        If no row is in range (with the SAE hint when most loads are negative).
+    """
+    notes = list(notes)
     zero = inputs["Fz"] == 0.0      # kept, but the model carries nothing there: say so
     if zero.any():
         notes += warn_inputs(inputs["Fz"][zero], where=str(path), lines=lines[zero])
@@ -252,13 +325,66 @@ def read_tyre_data(path: str | Path, *, channels: Iterable[str] | None = None) -
         if bad.all():
             raise CamberError(f"{path}: no usable rows ({int(bad.sum())} out of range: {'; '.join(reasons)}){sae}")
         if sae:
-            warnings.warn(CamberWarning(notes[-1] + sae), stacklevel=2)
+            warnings.warn(CamberWarning(notes[-1] + sae), stacklevel=4)   # the caller of read_tyre_data
             notes[-1] += sae
         keep = ~bad
         inputs = {k: v[keep] for k, v in inputs.items()}
         outputs = {k: v[keep] for k, v in outputs.items()}
         lines = lines[keep]
     return TyreData(inputs, outputs, lines, str(path), notes)
+
+
+#: spellings of units in rig files (TYDEX, FSAE TTC) -> camber's unit table (None: dimensionless)
+_SOURCE_UNITS = {"-": None, "": None, "1": None, "none": None, "n/a": None, "%": "pct",
+                 "Nm": "N*m", "N-m": "N*m", "N.m": "N*m", "kNm": "kN*m", "kN-m": "kN*m",
+                 "kph": "km/h", "kmh": "km/h", "km/hr": "km/h", "lb": "lbf", "lbs": "lbf",
+                 "ft-lb": "lbf*ft", "lb-ft": "lbf*ft", "ft*lb": "lbf*ft", "ft-lbf": "lbf*ft", "lbf-ft": "lbf*ft",
+                 "in-lb": "lbf*in", "lb-in": "lbf*in", "in*lb": "lbf*in", "in-lbf": "lbf*in", "lbf-in": "lbf*in"}
+
+
+def source_unit_factor(unit: str, name: str, where: str) -> float:
+    """Factor from a rig file's unit to SI for the standard column ``name``.
+
+    Parameters
+    ----------
+    unit : str
+        The unit as a TYDEX or FSAE TTC file writes it: any unit of :mod:`camber.symbolic.units`
+        (``deg``, ``kN``, ``kPa``, ``psi``, ``km/h``, ``mph`` ...) or the spellings ``-``/``none``
+        (dimensionless), ``%`` (percent), ``Nm``/``N-m``, ``kph``, ``lb`` (pound-force), ``ft-lb``,
+        ``in-lb``.
+    name : str
+        The standard input or channel the values become (``Fz``, ``alpha``, ``Mz`` ...).
+    where : str
+        Start of the message (``"<file>:<line>: channel 'SA'"``).
+
+    Returns
+    -------
+    float
+        SI value = factor x value in ``unit``.
+
+    Raises
+    ------
+    CamberError
+        One line naming ``where``: an unknown unit, or one of the wrong kind for ``name``.
+    """
+    text = unit.strip()
+    canon = _SOURCE_UNITS.get(text, _SOURCE_UNITS.get(text.lower(), text)) if text not in known_units() else text
+    want = SI_UNIT[name]
+    if canon in ("lb", "lbs") and want == "N":   # rig files write pound-force as lb
+        canon = "lbf"
+    if canon is None or canon == "pct":
+        if want != "":
+            raise CamberError(f"{where}: unit '{unit}' is dimensionless, but {name} is in {want}")
+        return 1.0 if canon is None else 0.01
+    try:
+        got = dimension(canon)
+        factor = conversion_factor(canon)
+    except CamberError:
+        raise CamberError(f"{where}: unknown unit '{unit}' for {name} ({want or 'dimensionless'})") from None
+    if got != want:
+        raise CamberError(f"{where}: unit '{unit}' is {got or 'dimensionless'}, but {name} is "
+                          f"{'in ' + want if want else 'dimensionless'}")
+    return factor
 
 
 def write_tyre_data(path: str | Path, data: TyreData, force: bool = False) -> Path:

@@ -1,7 +1,7 @@
 """Tyre test data as the fitter sees it: SI arrays of the standard inputs and measured outputs.
 
-Readers (``camber.io.tyre_data``) build a :class:`TyreData` from CSV files; the fitter only
-needs these arrays.  Conventions as everywhere in camber: SI, TNO ISO-W axes and signs
+Readers (``camber.io.tyre_data``, ``camber.io.tydex``, ``camber.io.ttc``) build a :class:`TyreData`
+from CSV, TYDEX and FSAE TTC files or a pandas DataFrame; the fitter only needs these arrays.  Conventions as everywhere in camber: SI, TNO ISO-W axes and signs
 (``camber.symbolic.tyres.base``).
 """
 
@@ -75,6 +75,34 @@ class TyreData:
         mask = np.asarray(mask, bool)
         return TyreData({k: v[mask] for k, v in self.inputs.items()}, {k: v[mask] for k, v in self.outputs.items()},
                         self.lines[mask], self.source, list(self.notes))
+
+    def to_frame(self) -> "pandas.DataFrame":  # noqa: F821 (pandas is imported lazily)
+        """The data as a pandas DataFrame with camber's CSV column names (bare names, SI, ISO-W).
+
+        Columns: the inputs present in :data:`INPUTS` order, then the channels in :data:`CHANNELS`
+        order; the index is the source line of each point (named ``line``); ``attrs`` holds
+        ``source`` and ``notes``.  ``camber.io.tyre_data.read_tyre_data(frame)`` (and
+        ``camber.fit(frame, ...)``) read it back to the same values.
+
+        Returns
+        -------
+        pandas.DataFrame
+
+        Raises
+        ------
+        CamberError
+            If pandas is not installed.
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise CamberError("TyreData.to_frame needs pandas: pip install 'camber[pandas]'") from None
+        cols = {k: self.inputs[k] for k in INPUTS if k in self.inputs}
+        cols.update({c: self.outputs[c] for c in CHANNELS if c in self.outputs})
+        frame = pd.DataFrame(cols, index=pd.Index(np.asarray(self.lines), name="line"))
+        frame.attrs["source"] = self.source
+        frame.attrs["notes"] = list(self.notes)
+        return frame
 
     def input_matrix(self, vx: float, p: float) -> np.ndarray:
         """7 x N matrix of the standard inputs, filling vx and p where the data has none."""
