@@ -165,6 +165,38 @@ class KinematicsCurves:
         unit, _ = self._display_unit(name)
         return f"{name}_{unit.replace('/', '_per_')}" if unit else name
 
+    def to_frame(self, display: bool = False):
+        """The sweep as a pandas DataFrame indexed by the sweep variable :attr:`x`.
+
+        Parameters
+        ----------
+        display : bool
+            False (default): SI values under the bare names (``camber_FL`` in rad), the units in
+            ``df.attrs["units"]``.  True: the values and column names of :meth:`to_csv` (display
+            units: mm, deg, deg/m, N/mm, pct; ``camber_FL_deg``), so ``df.reset_index()`` is the CSV
+            file's table.
+
+        Returns
+        -------
+        pandas.DataFrame
+            ``df.attrs`` holds ``units`` (per column and for the index), ``analysis``, ``axle`` and
+            ``source``.  Needs pandas (``pip install 'camber[pandas]'``).
+        """
+        from camber.interop import pandas
+
+        pd = pandas("KinematicsCurves.to_frame")
+        if display:
+            cols = {self.header(n): self.display(n)[0] for n in self.columns}
+            units = {self.header(n): self._display_unit(n)[0] for n in self.columns}
+            x = self.header(self.x)
+        else:
+            cols = {n: np.asarray(v, float) for n, v in self.columns.items()}
+            units = dict(self.units)
+            x = self.x
+        df = pd.DataFrame(cols).set_index(x)
+        df.attrs.update(units=units, analysis=self.analysis, axle=self.axle, source=self.source)
+        return df
+
     def to_csv(self, path: str | Path, force: bool = False) -> Path:
         """Write the columns in display units, with unit suffixes (``camber_deg_FL`` -> ``camber_FL_deg``)."""
         path = check_writable(path, force)

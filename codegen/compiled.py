@@ -167,11 +167,115 @@ class CompiledModel:
         return np.array(self.functions[function](x, u, self.parameter_vector(p))).squeeze()
 
     def linearize(self, x, u=None, p=None) -> tuple[np.ndarray, np.ndarray]:
-        """(A, B) = (d(x')/dx, d(x')/du) at a point, from CasADi's exact Jacobians."""
+        """(A, B) = (d(x')/dx, d(x')/du) at a point, from CasADi's exact Jacobians.
+
+        :meth:`state_space` gives the same as a ``control.StateSpace`` with C, D of the outputs.
+        """
         A = np.atleast_2d(self.evaluate("jac_x", x, u, p))
         B = np.array(self.functions["jac_u"](x, np.zeros(self.n_inputs) if u is None else u,
                                              self.parameter_vector(p))).reshape(self.n_states, self.n_inputs)
         return A.reshape(self.n_states, self.n_states), B
+
+    def output_matrices(self, x, u=None, p=None, outputs=None) -> tuple[np.ndarray, np.ndarray]:
+        """(C, D) = (dy/dx, dy/du) of outputs y at a point, from CasADi's exact Jacobians of the
+        ``outputs`` Function (its accelerations are already ``solve(M, f)``, so they are included).
+
+        Parameters
+        ----------
+        x : array_like
+            States (SI), :attr:`state_names` order.
+        u : array_like, optional
+            Inputs (SI), default zeros.
+        p : dict or array_like, optional
+            Parameters as :meth:`parameter_vector` takes them.
+        outputs : sequence of str, optional
+            Output or state names (a state's row is a unit row); default every output, or every
+            state when the model has no outputs.
+
+        Returns
+        -------
+        C, D : numpy.ndarray
+            (len(outputs), n_states) and (len(outputs), n_inputs), SI.
+        """
+        names = self._signal_names(outputs)
+        u = np.zeros(self.n_inputs) if u is None else np.asarray(u, float)
+        p = self.parameter_vector(p)
+        C = np.zeros((len(names), self.n_states))
+        D = np.zeros((len(names), self.n_inputs))
+        if self.output_names:
+            if "output_jacobians" not in self.memo:
+                fy = (self.vm or self).functions["outputs"]   # a native model differentiates its VM twin
+                xs, us, ps = (ca.MX.sym(k, n) for k, n in (("x", self.n_states), ("u", self.n_inputs),
+                                                           ("p", self.n_params)))
+                y = fy(xs, us, ps)
+                self.memo["output_jacobians"] = ca.Function("output_jacobians", [xs, us, ps],
+                                                            [ca.jacobian(y, xs), ca.jacobian(y, us)],
+                                                            ["x", "u", "p"], ["C", "D"])
+            Cy, Dy = self.memo["output_jacobians"](np.asarray(x, float), u, p)
+            Cy = np.array(Cy).reshape(len(self.output_names), self.n_states)
+            Dy = np.array(Dy).reshape(len(self.output_names), self.n_inputs)
+        for i, k in enumerate(names):
+            if k in self.output_names:
+                C[i], D[i] = Cy[self.output_names.index(k)], Dy[self.output_names.index(k)]
+            else:
+                C[i, self.state_names.index(k)] = 1.0
+        return C, D
+
+    def _signal_names(self, outputs) -> list[str]:
+        """Output names for C and D: given (outputs or states), or every output (every state if none)."""
+        if outputs is None:
+            return list(self.output_names or self.state_names)
+        names = [outputs] if isinstance(outputs, str) else list(outputs)
+        for k in names:
+            if k not in self.output_names and k not in self.state_names:
+                raise one_of("output or state", k, self.output_names + self.state_names,
+                             context=f"model '{self.name}'", sort=False)
+        return names
+
+    def state_space(self, x="equilibrium", u=None, p=None, outputs=None):
+        """The linearisation as a ``control.StateSpace`` with named states, inputs and outputs.
+
+        x' = A x + B u, y = C x + D u in deviations from the operating point, with A, B from
+        :meth:`linearize` and C, D from :meth:`output_matrices`; python-control then gives Bode
+        plots (``control.bode_plot``), poles, LQR and the like.  Needs python-control >= 0.10
+        (``pip install 'camber[control]'``).
+
+        Parameters
+        ----------
+        x : array_like or 'equilibrium'
+            Operating-point states (SI); default the static equilibrium under ``u``
+            (:meth:`static_equilibrium`).
+        u : array_like, optional
+            Operating-point inputs (SI), default zeros.
+        p : dict or array_like, optional
+            Parameters as :meth:`parameter_vector` takes them.
+        outputs : sequence of str, optional
+            Output or state names; default every output (every state when there are none).
+
+        Returns
+        -------
+        control.StateSpace
+            Named ``states``, ``inputs`` and ``outputs``; SI units (see :attr:`units`).
+
+        Raises
+        ------
+        CamberError
+            For an unknown output name, wrong vector sizes, or python-control not installed.
+        """
+        from camber.symbolic.model import statespace_system
+
+        if isinstance(x, str):
+            if x != "equilibrium":
+                raise CamberError(f"model '{self.name}': x must be a state vector or 'equilibrium', got {x!r}")
+            x = self.static_equilibrium(u, p)
+        x = np.asarray(x, float).ravel()
+        if x.size != self.n_states:
+            raise CamberError(f"model '{self.name}': x has {x.size} values for {self.n_states} states "
+                              f"({', '.join(self.state_names)})")
+        names = self._signal_names(outputs)
+        A, B = self.linearize(x, u, p)
+        C, D = self.output_matrices(x, u, p, names)
+        return statespace_system(A, B, C, D, self.state_names, self.input_names, names, self.name)
 
     def static_equilibrium(self, u=None, p=None, tol: float = 1e-10) -> np.ndarray:
         """States at rest with the forcing and auxiliary rates zero, as a state vector

@@ -73,6 +73,26 @@ class SimulationResult:
     def names(self) -> list[str]:
         return list(self.data)
 
+    def to_frame(self):
+        """The time series as a pandas DataFrame: the index is the time ``t`` [s], one column per
+        state, input and output (:attr:`names` order, the columns of :meth:`to_csv`), SI.
+
+        ``df.attrs`` holds ``units`` (``{name: SI unit}``, ``t`` included), ``groups`` (names by
+        kind), ``model`` and ``method``.  Needs pandas (``pip install 'camber[pandas]'``).
+
+        Returns
+        -------
+        pandas.DataFrame
+        """
+        from camber.symbolic.parameters import optional_module
+
+        pd = optional_module("pandas", "SimulationResult.to_frame")
+        df = pd.DataFrame({n: np.asarray(self.data[n], float) for n in self.names},
+                          index=pd.Index(np.asarray(self.t, float), name="t"))
+        df.attrs.update(units={"t": "s", **{n: self.units.get(n, "") for n in self.names}},
+                        groups={k: list(v) for k, v in self.groups.items()}, model=self.model, method=self.method)
+        return df
+
     def to_csv(self, path, force: bool = False) -> None:
         """Write ``t`` and every signal as CSV columns (SI units, bare names), atomically."""
         names = self.names

@@ -30,12 +30,19 @@ from . import operating_point
 from .errors import CamberError, one_of
 from .interface import Interface, Port
 from .mechanics.kinematics import dot
-from .parameters import ParameterSet
+from .parameters import ParameterSet, optional_module
 
-__all__ = ["Model", "OperationCounts", "LONG_EQUATIONS", "in_contact"]
+__all__ = ["Model", "OperationCounts", "LONG_EQUATIONS", "LATEX_ROWS", "LATEX_NODES", "in_contact",
+           "statespace_system"]
 
 #: above this many operations (before CSE) a model prints its equations in CSE form
 LONG_EQUATIONS = 5000
+#: Jupyter's view of a model (``_repr_latex_``) shows at most this many equation rows ...
+LATEX_ROWS = 16
+#: ... and elides any expression (a mass-matrix entry, a forcing row) of more tree nodes than this
+LATEX_NODES = 400
+#: ... and any row whose LaTeX is longer than this many characters
+LATEX_ROW_CHARS = 3000
 
 
 def _digest(expr, memo: dict) -> bytes:
@@ -131,6 +138,31 @@ def in_contact(matrix: sp.Matrix) -> sp.Matrix:
 
     with sp.evaluate(False):
         return sp.Matrix(matrix.shape[0], matrix.shape[1], [rebuild(sp.sympify(e)) for e in matrix])
+
+
+def statespace_system(A, B, C, D, states: Sequence[str], inputs: Sequence[str], outputs: Sequence[str],
+                      name: str):
+    """A ``control.StateSpace`` with named states, inputs and outputs (python-control >= 0.10).
+
+    Shared by :meth:`Model.state_space` and :meth:`camber.codegen.compiled.CompiledModel.state_space`;
+    python-control is imported here, on first use (``pip install 'camber[control]'``).
+
+    Parameters
+    ----------
+    A, B, C, D : array_like
+        x' = A x + B w, y = C x + D w (deviations from the operating point; SI).
+    states, inputs, outputs : sequence of str
+        Signal names, in the matrices' order.
+    name : str
+        The system's name.
+
+    Returns
+    -------
+    control.StateSpace
+    """
+    ct = optional_module("control", f"the state-space form of model '{name}'")
+    return ct.ss(np.asarray(A, float), np.asarray(B, float), np.asarray(C, float), np.asarray(D, float),
+                 states=list(states), inputs=list(inputs), outputs=list(outputs), name=name)
 
 
 def _free_symbols(matrices) -> set:
@@ -389,6 +421,72 @@ class Model:
             rows.append(f"{tex(dot(z))} &= {tex(g)}")
         return "\\begin{align}\n" + " \\\\\n".join(rows) + "\n\\end{align}\n"
 
+    def _repr_latex_(self) -> str:
+        r"""Jupyter's view: the equations q' = N(q) u, M(q) u' = f and z' = g as a LaTeX ``aligned`` block.
+
+        Bounded in size for big models: at most :data:`LATEX_ROWS` rows (the rest counted in a
+        note), an expression of more than :data:`LATEX_NODES` tree nodes shown as
+        :math:`[\ldots]_n` (n its node count) and a row longer than :data:`LATEX_ROW_CHARS`
+        characters shown the same way; :meth:`latex` prints everything.
+        """
+        tex = _LatexPrinter({"order": "none"}).doprint
+        sizes: dict = {}
+        elided = False
+
+        def show(e) -> str:
+            nonlocal elided
+            n = _tree_size(sp.sympify(e), sizes)
+            if n > LATEX_NODES:
+                elided = True
+                return f"\\left[\\ldots\\right]_{{{n}}}"
+            return tex(e)
+
+        def row(lhs: str, rhs_expr, lhs_nodes: int = 0) -> str:
+            nonlocal elided
+            rhs = show(rhs_expr)
+            if len(lhs) > LATEX_ROW_CHARS // 2:
+                elided, lhs = True, f"\\left[\\ldots\\right]_{{{lhs_nodes}}}"
+            if len(rhs) > LATEX_ROW_CHARS // 2:
+                elided, rhs = True, f"\\left[\\ldots\\right]_{{{_tree_size(sp.sympify(rhs_expr), sizes)}}}"
+            return f"{lhs} &= {rhs}"
+
+        def dynamics(i: int) -> str:
+            terms = [(self.mass_matrix[i, j], s) for j, s in enumerate(self.speeds) if self.mass_matrix[i, j] != 0]
+            lhs = " + ".join(f"\\left({show(m)}\\right) {tex(dot(s))}" for m, s in terms) or "0"
+            return row(lhs, self.forcing[i], sum(_tree_size(sp.sympify(m) * s, sizes) for m, s in terms))
+
+        n_kin, n_dyn, n_aux = len(self.coordinates), self.degrees_of_freedom, len(self.auxiliary)
+        total = n_kin + n_dyn + n_aux
+        makers = ([lambda i=i: row(tex(dot(self.coordinates[i])), self.kinematics[i]) for i in range(n_kin)]
+                  + [lambda i=i: dynamics(i) for i in range(n_dyn)]
+                  + [lambda i=i: row(tex(dot(self.auxiliary[i])), self.auxiliary_rates[i]) for i in range(n_aux)])
+        if total > LATEX_ROWS:      # show the start of each block rather than the kinematics only
+            share = [min(n, max(1, LATEX_ROWS * n // total)) for n in (n_kin, n_dyn, n_aux)]
+            starts = (0, n_kin, n_kin + n_dyn)
+            chosen = [starts[b] + k for b in range(3) for k in range(share[b])][:LATEX_ROWS]
+        else:
+            chosen = list(range(total))
+        name = self.name.replace("_", "\\_")
+        head = (f"&\\text{{model {name} ({self.method or 'equations'}): {n_dyn} degrees of freedom, "
+                f"{len(self.inputs)} inputs, {len(self.parameter_names)} parameters}}")
+        rows = [head]
+        last = -1
+        for k in chosen:
+            if k != last + 1:
+                rows.append("&\\;\\vdots")
+            rows.append(makers[k]())
+            last = k
+        if last != total - 1:
+            rows.append("&\\;\\vdots")
+        notes = []
+        if len(chosen) < total:
+            notes.append(f"{len(chosen)} of {total} rows shown")
+        if elided:
+            notes.append("[...]_n: an expression of n tree nodes, elided")
+        if notes:
+            rows.append(f"&\\text{{({'; '.join(notes)}; Model.latex() prints everything)}}")
+        return "$$\\begin{aligned}\n" + " \\\\\n".join(rows) + "\n\\end{aligned}$$"
+
     # --- numeric helpers (NumPy, not CasADi) ------------------------------------------------------
     def _numeric(self, exprs, with_acc: bool = False):
         args = self.states + self.inputs + self.parameter_symbols + (self.accelerations if with_acc else [])
@@ -421,6 +519,10 @@ class Model:
         Returns
         -------
         A, B : numpy.ndarray
+
+        See Also
+        --------
+        state_space : the same linearisation as a ``control.StateSpace`` with C, D of the outputs.
         """
         x_sym = sp.Matrix(self.states)
         w_sym = sp.Matrix(self.inputs) if self.inputs else sp.zeros(0, 1)
@@ -438,6 +540,112 @@ class Model:
         Kx, Fx, MAx, Fw, Gx, Gw, M, _, Kw = [np.asarray(v, float) for v in fn(*args, *a0)]
         return operating_point.state_space(Kx.reshape(-1, nx), Fx.reshape(n, nx), MAx.reshape(n, nx),
                                            Fw.reshape(n, nw), Gx, Gw, M, Kw)
+
+    def output_matrices(self, x=None, inputs=None, params=None,
+                        outputs: Sequence[str] | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """C = dy/dx and D = dy/d(inputs) of outputs y at an operating point (the y = C x + D w of a
+        linearisation; :meth:`linearize` gives A and B).
+
+        An output may depend on the accelerations u' (a body acceleration); with u' = M^-1 f,
+        dy/dx = dy/dx|_u' + dy/du' A_u and dy/dw = dy/dw|_u' + dy/du' B_u, where A_u and B_u are the
+        speed rows of :meth:`linearize`'s A and B.
+
+        Parameters
+        ----------
+        x : array_like, optional
+            Operating-point states (SI), default zeros.
+        inputs : array_like, optional
+            Operating-point inputs (SI), default zeros.
+        params : array_like, optional
+            Parameter vector in :attr:`parameter_names` order, default the parameter set's values.
+        outputs : sequence of str, optional
+            Output or state names (a state's row is a unit row); default every output, or every
+            state when the model declares no outputs.
+
+        Returns
+        -------
+        C, D : numpy.ndarray
+            (len(outputs), n_states) and (len(outputs), n_inputs), SI.
+        """
+        names = self._signal_names(outputs)
+        nx, nw, nq, n = len(self.states), len(self.inputs), len(self.coordinates), len(self.speeds)
+        picked = [self.outputs[k] for k in names if k in self.outputs]
+        C = np.zeros((len(names), nx))
+        D = np.zeros((len(names), nw))
+        if picked:
+            y = sp.Matrix(picked)
+            w_sym = sp.Matrix(self.inputs) if nw else sp.zeros(0, 1)
+            jac = [y.jacobian(sp.Matrix(self.states)),
+                   y.jacobian(w_sym) if nw else sp.zeros(len(picked), 0),
+                   y.jacobian(sp.Matrix(self.accelerations)) if n else sp.zeros(len(picked), 0),
+                   self.mass_matrix, self.forcing]
+            fn = self._numeric(jac, with_acc=True)
+            args = self._args(x, inputs, params)
+            M0, f0 = [np.asarray(v, float) for v in fn(*args, *np.zeros(n))[3:5]]
+            a0 = np.linalg.solve(M0, f0.ravel())
+            Yx, Yw, Ya = [np.asarray(v, float) for v in fn(*args, *a0)[:3]]
+            A, B = self.linearize(x, inputs, params)
+            Ya = Ya.reshape(len(picked), n)
+            Cy = Yx.reshape(len(picked), nx) + Ya @ A[nq:nq + n]
+            Dy = Yw.reshape(len(picked), nw) + Ya @ B[nq:nq + n]
+            rows = [i for i, k in enumerate(names) if k in self.outputs]
+            C[rows], D[rows] = Cy, Dy
+        for i, k in enumerate(names):
+            if k not in self.outputs:
+                C[i, self.state_names.index(k)] = 1.0
+        return C, D
+
+    def _signal_names(self, outputs) -> list[str]:
+        """Output names for C and D: given (outputs or states), or every output (every state if none)."""
+        if outputs is None:
+            return list(self.output_names or self.state_names)
+        names = [outputs] if isinstance(outputs, str) else list(outputs)
+        for k in names:
+            if k not in self.outputs and k not in self.state_names:
+                raise one_of("output or state", k, self.output_names + self.state_names,
+                             context=f"model '{self.name}'", sort=False)
+        return names
+
+    def state_space(self, x=None, inputs=None, params=None, outputs: Sequence[str] | None = None):
+        """The linearisation as a ``control.StateSpace`` with named states, inputs and outputs.
+
+        x' = A x + B w, y = C x + D w in deviations from the operating point, with A, B from
+        :meth:`linearize` and C, D from :meth:`output_matrices`; python-control then gives Bode
+        plots (``control.bode_plot``), poles, LQR and the like.  Needs python-control >= 0.10
+        (``pip install 'camber[control]'``).
+
+        Parameters
+        ----------
+        x : array_like or 'equilibrium', optional
+            Operating-point states (SI); default zeros, as :meth:`linearize`.  ``'equilibrium'`` is
+            :meth:`static_equilibrium` under ``inputs`` (a tyre with a unilateral contact is only
+            stiff there: the quarter car at zero states has its tyre just touching, and slack).
+        inputs : array_like, optional
+            Operating-point inputs (SI), default zeros.
+        params : array_like, optional
+            Parameter vector in :attr:`parameter_names` order, default the parameter set's values.
+        outputs : sequence of str, optional
+            Output or state names; default every output (every state when there are none).
+
+        Returns
+        -------
+        control.StateSpace
+            Named ``states`` (:attr:`state_names`), ``inputs`` (:attr:`input_names`) and
+            ``outputs``; SI units (the units are in :attr:`units`).
+
+        Raises
+        ------
+        CamberError
+            For an unknown output name, wrong vector sizes, or python-control not installed.
+        """
+        if isinstance(x, str):
+            if x != "equilibrium":
+                raise CamberError(f"model '{self.name}': x must be a state vector or 'equilibrium', got {x!r}")
+            x = self.static_equilibrium(inputs, params)
+        names = self._signal_names(outputs)
+        A, B = self.linearize(x, inputs, params)
+        C, D = self.output_matrices(x, inputs, params, names)
+        return statespace_system(A, B, C, D, self.state_names, self.input_names, names, self.name)
 
     def static_equilibrium(self, inputs=None, params=None, q0=None, tol: float = 1e-10) -> np.ndarray:
         """State vector at rest (u = 0) with f = 0 and z' = 0, by Newton's method

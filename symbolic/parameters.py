@@ -60,6 +60,8 @@ Examples
 
 from __future__ import annotations
 
+import html
+import importlib
 import keyword
 import math
 import tomllib
@@ -68,6 +70,7 @@ from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, replace
 from numbers import Real
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import sympy
@@ -75,7 +78,8 @@ import sympy
 from camber.symbolic.errors import CamberError
 from camber.symbolic.units import dimension, to_si
 
-__all__ = ["Parameter", "ParameterSet", "load_parameter_set"]
+__all__ = ["Parameter", "ParameterSet", "load_parameter_set", "optional_module", "html_table", "format_value",
+           "OPTIONAL_EXTRAS"]
 
 _SET_KEYS = ("name", "source")
 _PARAM_KEYS = ("value", "unit", "description", "source")
@@ -266,6 +270,13 @@ class ParameterSet(Mapping[str, Parameter]):
     def __repr__(self) -> str:
         return (f"ParameterSet(name={self.name!r}, {len(self)} parameters: "
                 f"{', '.join(self._params)})")
+
+    def _repr_html_(self) -> str:
+        """Jupyter's view: one row per parameter (name, SI value, unit, description, source)."""
+        caption = f"parameter set '{self.name}': {len(self)} parameters" + (f" ({self.source})" if self.source else "")
+        rows = ([p.name, p.value, "(unspecified)" if p.unit is None else (p.unit or "-"), p.description, p.source]
+                for p in self._params.values())
+        return html_table(["name", "value", "unit", "description", "source"], rows, caption=caption)
 
     # -- construction --------------------------------------------------------------------
     @classmethod
@@ -592,3 +603,85 @@ def _toml_string(text: str) -> str:
             out.append(char)
     out.append('"')
     return "".join(out)
+
+
+# -- optional dependencies and notebook display ----------------------------------------------
+# Shared by every layer (``camber.symbolic`` is the lowest, so they live here); ``camber.interop``
+# re-exports them for users.
+
+#: optional package -> the extra of camber that installs it (``pip install 'camber[<extra>]'``)
+OPTIONAL_EXTRAS: dict[str, str] = {"pandas": "pandas", "control": "control"}
+
+
+def optional_module(name: str, purpose: str = "") -> ModuleType:
+    """Import an optional dependency on first use (the core install is casadi, sympy, numpy and matplotlib).
+
+    Parameters
+    ----------
+    name : str
+        Module name, a key of :data:`OPTIONAL_EXTRAS` (``"pandas"``, ``"control"``).
+    purpose : str, optional
+        What needs it (``"SimulationResult.to_frame"``), named in the error.
+
+    Returns
+    -------
+    module
+
+    Raises
+    ------
+    CamberError
+        ``"SimulationResult.to_frame needs pandas, which is not installed: pip install 'camber[pandas]'"``.
+    """
+    try:
+        return importlib.import_module(name)
+    except ImportError:
+        extra = OPTIONAL_EXTRAS.get(name, name)
+        who = f"{purpose} needs" if purpose else "this needs"
+        raise CamberError(f"{who} {name}, which is not installed: pip install 'camber[{extra}]'") from None
+
+
+def format_value(value: object, digits: int = 7) -> str:
+    """A table cell's text: floats with ``digits`` significant digits (``nan``, ``inf`` as such),
+    booleans and text as they are, ``None`` as empty."""
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return str(value)
+    if isinstance(value, Real):
+        return f"{float(value):.{digits}g}"
+    return str(value)
+
+
+def html_table(columns: Iterable[str], rows: Iterable[Iterable[object]], caption: str = "",
+               notes: Iterable[str] = (), digits: int = 7) -> str:
+    """An HTML ``<table>`` for Jupyter's ``_repr_html_``: a header row, one ``<tr>`` per row.
+
+    Parameters
+    ----------
+    columns : iterable of str
+        Header cells.
+    rows : iterable of iterables
+        Body cells; numbers are formatted by :func:`format_value` with ``digits`` significant
+        digits, everything is HTML-escaped.
+    caption : str, optional
+        The table's ``<caption>``.
+    notes : iterable of str, optional
+        Lines after the table (``<p>`` each).
+    digits : int
+        Significant digits of numbers.
+
+    Returns
+    -------
+    str
+    """
+    esc = html.escape
+    out = ["<table>"]
+    if caption:
+        out.append(f"<caption>{esc(caption)}</caption>")
+    out.append("<thead><tr>" + "".join(f"<th>{esc(str(c))}</th>" for c in columns) + "</tr></thead>")
+    out.append("<tbody>")
+    for row in rows:
+        out.append("<tr>" + "".join(f"<td>{esc(format_value(v, digits))}</td>" for v in row) + "</tr>")
+    out.append("</tbody></table>")
+    out += [f"<p>{esc(str(n))}</p>" for n in notes]
+    return "\n".join(out)

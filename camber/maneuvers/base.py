@@ -212,6 +212,74 @@ class ManeuverResult:
         lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
 
+    def scalar_metrics(self) -> dict:
+        """The scalar metrics (numbers, booleans, text) by name, nested dicts flattened with dots
+        (``{"peak": {"FL": 1.0}}`` gives ``"peak.FL"``); lists are left out (sweeps are :attr:`tables`)."""
+        out: dict = {}
+
+        def walk(prefix: str, value) -> None:
+            if isinstance(value, Mapping):
+                for k, v in value.items():
+                    walk(f"{prefix}.{k}" if prefix else str(k), v)
+            elif not isinstance(value, (list, tuple, np.ndarray)):
+                out[prefix] = value.item() if isinstance(value, np.generic) else value
+
+        walk("", self.metrics)
+        return out
+
+    def _metric_unit(self, name: str) -> str:
+        unit = self.units.get(name, self.units.get(name.split(".", 1)[0], ""))
+        return unit if isinstance(unit, str) else ""
+
+    def to_frame(self, table: str | None = None):
+        """The metrics, or one of the :attr:`tables`, as a pandas DataFrame.
+
+        Parameters
+        ----------
+        table : str, optional
+            A table's name (the ``<name>.csv`` :meth:`save` writes): its columns as they are.
+            Default: the metrics, one row per scalar metric (:meth:`scalar_metrics`), index
+            ``metric``, columns ``value`` and ``unit`` (SI).
+
+        Returns
+        -------
+        pandas.DataFrame
+            ``df.attrs`` holds ``maneuver``, ``model``, ``passed`` and ``options`` (and, for the
+            metrics, ``units``).  Needs pandas (``pip install 'camber[pandas]'``).
+
+        Raises
+        ------
+        CamberError
+            For a table the result does not have (the message lists them).
+        """
+        from camber.interop import pandas
+
+        pd = pandas("ManeuverResult.to_frame")
+        if table is not None:
+            if table not in self.tables:
+                raise one_of("table", table, self.tables, context=f"manoeuvre '{self.maneuver}'", sort=False)
+            df = pd.DataFrame({c: np.asarray(v) for c, v in self.tables[table].items()})
+        else:
+            metrics = self.scalar_metrics()
+            numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in metrics.values())
+            values = np.array(list(metrics.values()), dtype=float if numeric else object)
+            df = pd.DataFrame({"value": values, "unit": [self._metric_unit(k) for k in metrics]},
+                              index=pd.Index(list(metrics), name="metric"))
+            df.attrs["units"] = dict(zip(df.index, df["unit"]))
+        df.attrs.update(maneuver=self.maneuver, model=self.model, passed=self.passed, options=dict(self.options))
+        return df
+
+    def _repr_html_(self) -> str:
+        """Jupyter's view: the verdict, one row per scalar metric (name, value, SI unit), the notes."""
+        from camber.interop import html_table
+
+        verdict = "" if self.passed is None else (": PASS" if self.passed else ": FAIL")
+        rows = ([k, v, self._metric_unit(k)] for k, v in self.scalar_metrics().items())
+        extra = [f"tables: {', '.join(self.tables)}"] if self.tables else []
+        extra += [f"runs: {', '.join(self.runs)}"] if len(self.runs) > 1 else []
+        return html_table(["metric", "value", "unit"], rows, caption=f"{self.maneuver} on {self.model}{verdict}",
+                          notes=[f"note: {n}" for n in self.notes] + extra)
+
     def to_json(self) -> str:
         return json.dumps({"maneuver": self.maneuver, "model": self.model, "options": self.options,
                            "passed": self.passed, "metrics": jsonable(self.metrics), "units": self.units,

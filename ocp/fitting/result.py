@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from camber.symbolic.parameters import html_table
+
 __all__ = ["StageResult", "FitResult", "confidence_intervals", "confidence_intervals_gram", "group_errors"]
 
 
@@ -148,6 +150,28 @@ class FitResult:
         lines += [s.line() for s in self.stages]
         lines += [f"note: {n}" for n in self.notes]
         return "\n".join(lines)
+
+    def _repr_html_(self) -> str:
+        """Jupyter's view: a table of the stages (points, RMSE [N or N m], NRMSE [% of the channel's
+        range], start RMSE, iterations, time [s], status) and one of the coefficients (stage, value
+        after the fit, start value, 95 % half-width; coefficients the data do not determine are
+        marked held), SI."""
+        stages = html_table(
+            ["stage", "channel", "points", "fitted", "RMSE", "NRMSE [%]", "start RMSE", "iterations", "time [s]",
+             "status"],
+            ([s.name, s.channel, s.n_points, len(s.fitted), s.rmse, 100 * s.nrmse, s.rmse_start, s.iterations,
+              s.seconds, "ok" if s.success else s.status] for s in self.stages),
+            caption=f"fit of {self.model} with {self.solver}: {len(self.stages)} stage(s) in {self.seconds:.2f} s",
+            notes=[f"note: {n}" for n in self.notes])
+        rows = []
+        for s in self.stages:
+            rows += [[k, s.name, s.values.get(k, self.values.get(k)), s.start.get(k), s.ci.get(k), "fitted"]
+                     for k in s.fitted]
+            rows += [[k, s.name, self.values.get(k), s.start.get(k), None, "held (not determined by the data)"]
+                     for k in s.held]
+        coefficients = html_table(["coefficient", "stage", "value", "start", "95 % half-width", ""], rows,
+                                  caption="coefficients (SI)")
+        return stages + "\n" + coefficients
 
     def table(self) -> str:
         """Markdown table: stage, channel, points, RMSE, NRMSE, iterations, status."""

@@ -50,7 +50,7 @@ import sympy
 
 from camber.symbolic.errors import CamberError, one_of
 from camber.symbolic.kinematics.geometry import WHEELS
-from camber.symbolic.parameters import Parameter, ParameterSet
+from camber.symbolic.parameters import Parameter, ParameterSet, html_table, optional_module
 from camber.symbolic.units import conversion_factor, dimension
 
 __all__ = ["SuspensionDerivatives", "QUANTITIES", "MODES", "QUANTITY_UNITS", "MODE_UNITS"]
@@ -170,6 +170,33 @@ class SuspensionDerivatives:
                 if any(not math.isnan(v) for v in vals.values()):
                     out.append((f"d{q}/d{m}", derivative_unit(q, m), vals))
         return out
+
+    def to_frame(self):
+        """The table as a pandas DataFrame: one row per derivative (:meth:`rows`), the columns
+        ``unit`` then the wheels (FL, FR, RL, RR order), SI and ISO 8855 axes.
+
+        The index is named ``derivative`` (``"dcamber/droll"``), ``nan`` marks a missing value, and
+        ``df.attrs`` holds ``units`` (``{derivative: SI unit}``), ``source``, ``axes`` (``"ISO"``) and
+        ``relative`` (see :meth:`relative_to_body`).  Needs pandas (``pip install 'camber[pandas]'``).
+
+        Returns
+        -------
+        pandas.DataFrame
+        """
+        pd = optional_module("pandas", "SuspensionDerivatives.to_frame")
+        rows = self.rows()
+        df = pd.DataFrame({"unit": [u for _, u, _ in rows],
+                           **{w: [vals[w] for _, _, vals in rows] for w in self.wheels}},
+                          index=pd.Index([n for n, _, _ in rows], name="derivative"))
+        df.attrs.update(units={n: u for n, u, _ in rows}, source=self.source, axes="ISO", relative=self.relative)
+        return df
+
+    def _repr_html_(self) -> str:
+        """Jupyter's view: one row per derivative (name, SI unit, a value per wheel), ISO 8855 axes."""
+        rows = ([n, u or "-", *(vals[w] for w in self.wheels)] for n, u, vals in self.rows())
+        what = "relative to the body" if self.relative else "ground frame"
+        return html_table(["derivative", "unit", *self.wheels], rows,
+                          caption=f"suspension derivatives ({what}, SI, ISO 8855): {self.source}")
 
     def relative_to_body(self) -> SuspensionDerivatives:
         """The suspension's own part: the body's rigid motion at each contact point removed.
