@@ -506,6 +506,8 @@ def cmd_export(args) -> int:
     _positive("--duration", args.duration)
     _positive("--steps", args.steps, integer=True)
     out = Path(args.out)
+    if args.fmu:
+        return _export_fmu(args, out)
     names = [f"{args.model}{ext}" for ext in (".c", ".h", "_model.h", "_model.c")] + [
         "main.c", "Makefile", "CMakeLists.txt", "README.md", "maneuver_inputs.csv"]
     _outputs_free(out, names, args.force)
@@ -539,6 +541,30 @@ def cmd_export(args) -> int:
     for f in files:
         print(f"wrote {out / Path(f).name}")
     print(f"build: make -C {args.out}; run: (cd {args.out} && ./{cm.name}_sim maneuver_inputs.csv)")
+    return 0
+
+
+def _export_fmu(args, out: Path) -> int:
+    """``camber export MODEL --fmu``: an FMI 3.0 model-exchange FMU, states starting at the
+    manoeuvre's initial state at ``--speed``."""
+    from camber.codegen.fmu import export_fmu
+    from camber.maneuvers import initial_state
+    from camber.models import MODELS, compiled
+
+    if args.bake_parameters:
+        raise CamberError("--bake-parameters: an FMU keeps its parameters tunable (start values = the parameter set); "
+                          "drop the option")
+    kwargs = _model_kwargs(args)
+    if not MODELS[canonical_name(args.model, MODELS)].takes_tyres and args.tire:
+        raise CamberError(f"--tire: model {args.model} has no tyres; an FMU holds the model alone")
+    cm, hit = compiled(args.model, args.params, **kwargs,
+                       progress=lambda: _progress(f"model {args.model}: deriving and compiling (cached for the next run)"))
+    if hit:
+        _progress(f"model {args.model}: loaded from the cache")
+    _progress(f"generating and compiling the FMU of {args.model}")
+    path = export_fmu(cm, out, force=args.force, x0=initial_state(cm, args.speed))
+    print(f"wrote {path}")
+    print(f"check: python -c \"import fmpy; fmpy.dump('{path}')\" (fmpy: pip install fmpy)")
     return 0
 
 
@@ -755,8 +781,8 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("identify", help="identify parameters from measurements; write estimates, metrics, plots")
     s.add_argument("problem", help="one of: " + ", ".join(identification_names()))
     s.add_argument("--data", action="append", default=[], metavar="FILE.csv",
-                   help="measured data (a run or a sweep per file); repeatable (suspension-inertial: none, it runs "
-                        "on the virtual rig)")
+                   help="measured data (a run or a sweep per file); repeatable (suspension-inertial: rig loads, "
+                        "the first file identifies and the others validate; none: camber's virtual rig)")
     s.add_argument("--model", help="the model whose parameters are identified (vehicle-handling)")
     s.add_argument("--problem-option", action="append", default=[], metavar="NAME=VALUE",
                    help="set one option, e.g. --problem-option estimate=C_f,C_r; repeatable")
@@ -785,7 +811,7 @@ def build_parser() -> argparse.ArgumentParser:
         t.set_defaults(func=cmd_tire_eval if name == "eval" else cmd_tire_plot)
     tire.set_defaults(func=lambda a: (tire.print_help(), 0)[1])
 
-    s = sub.add_parser("export", help="write self-contained C code (model, integrators, example, Makefile)")
+    s = sub.add_parser("export", help="write self-contained C code (model, integrators, example, Makefile), or an FMU")
     s.add_argument("model", help="a model name, or a .tir file to export the tyre function alone")
     s.add_argument("--out", required=True, help="output directory")
     _add_model_arguments(s, tire_help="the model's tyre of every axle (a .tir file or classic name; models with "
@@ -798,6 +824,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--duration", type=float, help="duration of the example manoeuvre [s]")
     s.add_argument("--dt", type=float, default=1e-3, help="sample step of the example inputs [s]")
     s.add_argument("--steps", type=int, default=1000, help="steps of the exported N-step simulation")
+    s.add_argument("--fmu", action="store_true", help="write an FMI 3.0 model-exchange FMU (DIR/MODEL.fmu) instead "
+                   "of C; states start at the initial state at --speed")
     s.add_argument("--force", action="store_true", help="overwrite existing output")
     s.set_defaults(func=cmd_export)
 
@@ -805,7 +833,8 @@ def build_parser() -> argparse.ArgumentParser:
     from camber.ocp.fitting import MODES
 
     s = sub.add_parser("fit", help="fit tyre coefficients to measured data; write .tir (or .toml) and a report")
-    s.add_argument("data", help="CSV: Fz, kappa, alpha, [gamma, vx, p] and measured Fx, Fy, Mz, Mx, My (unit suffixes allowed)")
+    s.add_argument("data", help="CSV (Fz, kappa, alpha, [gamma, vx, p] and measured Fx, Fy, Mz, Mx, My; unit suffixes "
+                   "allowed), TYDEX .tdx, or FSAE TTC .dat/.mat (SAE signs converted)")
     s.add_argument("--model", required=True, help="one of: " + ", ".join(FIT_MODELS))
     s.add_argument("--mode", default="all", help="Magic Formula stages: " + ", ".join(MODES) + " (default all)")
     s.add_argument("--start", help="start .tir (default: bundled pacejka_book_defaults.tir; then give --fnomin etc.)")
