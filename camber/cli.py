@@ -43,8 +43,14 @@ from camber.symbolic.errors import CamberError, canonical_name
 EXIT_INTERRUPTED = 130
 
 
+#: set by ``--quiet`` (every command has it): no progress lines on stderr; errors and warnings still show
+_QUIET = False
+
+
 def _progress(msg: str) -> None:
-    print(f"[camber] {msg}", file=sys.stderr, flush=True)
+    """One progress line on stderr (``[camber] ...``), unless ``--quiet``."""
+    if not _QUIET:
+        print(f"[camber] {msg}", file=sys.stderr, flush=True)
 
 
 def _outputs_free(out: Path, names, force: bool) -> None:
@@ -846,7 +852,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--nompres", type=float, help="nominal pressure NOMPRES [Pa] (fixed)")
     s.add_argument("--solver", default="lm", choices=("lm", "ipopt"), help="Levenberg-Marquardt (default) or IPOPT")
     s.add_argument("--loss", default="linear", choices=("linear", "huber"), help="least squares or Huber (robust)")
-    s.add_argument("--quiet", action="store_true", help="no per-iteration progress lines on stderr")
+    s.add_argument("--quiet", action="store_true", help="no progress lines (per stage, per iteration) on stderr")
     s.add_argument("--force", action="store_true", help="overwrite existing output")
     s.set_defaults(func=cmd_fit)
 
@@ -874,6 +880,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default="camber-demo", help="output directory (default camber-demo/)")
     s.add_argument("--force", action="store_true", help="overwrite existing output")
     s.set_defaults(func=cmd_demo)
+    for command in sub.choices.values():               # --quiet on every command
+        if "--quiet" not in command._option_string_actions:
+            command.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     return p
 
 
@@ -965,6 +974,8 @@ def main(argv=None) -> int:
         if not getattr(args, "func", None):
             parser.print_help()
             return 0
+        global _QUIET
+        _QUIET = bool(getattr(args, "quiet", False))
         import warnings
 
         from camber.symbolic.errors import CamberWarning

@@ -201,4 +201,28 @@ def test_fit_quiet_silences_iteration_lines(tmp_path, monkeypatch):
 
     per_iteration = re.compile(r"fy0 iteration \d+: cost ")
     assert per_iteration.search(outs[False]) and not per_iteration.search(outs[True])
-    assert "RMSE" in outs[True]                        # the stage summaries still show
+    assert "[camber]" not in outs[True]                # --quiet: no progress lines at all on stderr
+    assert "RMSE" in outs[False]                       # without it, the stage summaries show there too
+
+
+def test_every_command_takes_quiet_and_it_silences_progress(tmp_path):
+    """--quiet on every command; progress lines ([camber] ...) go to stderr without it, none with it,
+    and the results are the same."""
+    from camber.cli import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+    for name, command in sub.choices.items():
+        assert "--quiet" in command._option_string_actions, name
+    code, out, err = run("simulate", "quarter_car", "--maneuver", "bump", "--duration", "0.5",
+                         "--out", tmp_path / "loud")
+    assert code == 0 and "[camber]" in err
+    code, out_q, err_q = run("simulate", "quarter_car", "--maneuver", "bump", "--duration", "0.5",
+                             "--out", tmp_path / "quiet", "--quiet")
+    assert code == 0 and "[camber]" not in err_q
+    loud, quiet = read(tmp_path / "loud" / "simulation.csv"), read(tmp_path / "quiet" / "simulation.csv")
+    for k in loud:
+        np.testing.assert_array_equal(loud[k], quiet[k])
+    # errors still show with --quiet
+    code, _, err = run("simulate", "quarter_car", "--maneuver", "nope", "--out", tmp_path / "x", "--quiet")
+    assert code == 2 and err.startswith("camber: error:")
