@@ -91,7 +91,7 @@ class SuspensionInertial(Identification):
                                   "channel's RMS)"),
         "seed": Option(0, "", "seed of the trajectories, the noise and the random states"),
         "optimize": Option(False, "", "virtual rig: optimise the excitation for the regressor's condition number "
-                                      "(slow)"),
+                                      "(about 3 min on 2 cores)"),
         "margin": Option(0.005, "", "method 2: a removal is accepted while the prediction error stays below the "
                                     "full model's plus this"),
         "frequency": Option(None, "rad/s", "data files without rate columns: fundamental frequency of the periodic "
