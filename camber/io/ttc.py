@@ -215,7 +215,7 @@ def read_ttc(path: str | Path, *, channels: Iterable[str] | None = None, slip: s
         channel, a unit unknown or of the wrong kind, a requested channel missing, scipy missing
         for ``.mat``.
     """
-    from camber.io.tyre_data import checked_data, source_unit_factor
+    from camber.io.tyre_checks import checked_data, source_unit_factor
 
     path = Path(path)
     if slip not in ("SR", "SL"):
@@ -293,7 +293,7 @@ def write_ttc(path: str | Path, data: TyreData, *, time: Sequence[float] | None 
         Wrong suffix, ``path`` exists without ``force``, ``time`` of the wrong length, scipy
         missing for ``.mat``.
     """
-    from camber.io.tyre_data import source_unit_factor
+    from camber.io.tyre_checks import source_unit_factor
 
     path = Path(path)
     suffix = path.suffix.lower()

@@ -258,7 +258,7 @@ def parse_tydex(path: str | Path) -> TydexFile:
 
 
 def _gamma_column(tdx: TydexFile, n: int) -> np.ndarray | None:
-    from camber.io.tyre_data import source_unit_factor
+    from camber.io.tyre_checks import source_unit_factor
 
     for c in tdx.channels:
         if c.name == "INCLANGL":
@@ -277,7 +277,7 @@ def read_tydex(path: str | Path, *, channels: Iterable[str] | None = None) -> Ty
     ``vx``, ``INFLPRES`` -> ``p``, ``TURNSLIP`` -> ``phit``, ``FXW``/``FX`` -> ``Fx``, ``FYW`` ->
     ``Fy``, ``MXW``, ``MYW``, ``MZW`` -> ``Mx``, ``My``, ``Mz``.  A quantity held constant (in
     ``**CONSTANTS``) is used at every point when no channel carries it.  W axes are ISO-W, so no
-    sign changes; units are converted to SI (:func:`camber.io.tyre_data.source_unit_factor`).
+    sign changes; units are converted to SI (:func:`camber.io.tyre_checks.source_unit_factor`).
     C-axis forces (``FY``, ``FZ``, used only without ``FYW``, ``FZW``) are rotated into W axes by
     the inclination gamma: ``Fy_W = Fy_C cos(gamma) - Fz_C sin(gamma)``, ``Fz_W = Fy_C sin(gamma) +
     Fz_C cos(gamma)`` (the C axes are the W axes turned by gamma about x).  Other channels
@@ -304,7 +304,7 @@ def read_tydex(path: str | Path, *, channels: Iterable[str] | None = None) -> Ty
         input (Fz, kappa, alpha) neither a channel nor a constant; a unit of the wrong kind; a
         requested channel missing; no measured channel.
     """
-    from camber.io.tyre_data import checked_data, source_unit_factor
+    from camber.io.tyre_checks import checked_data, source_unit_factor
 
     tdx = parse_tydex(path)
     path = tdx.path
@@ -416,7 +416,7 @@ def write_tydex(path: str | Path, data: TyreData, *, units: Mapping[str, str] | 
     CamberError
         If ``path`` exists and ``force`` is false, or a unit is unknown or of the wrong kind.
     """
-    from camber.io.tyre_data import source_unit_factor
+    from camber.io.tyre_checks import source_unit_factor
 
     path = Path(path)
     units = dict(units or {})
