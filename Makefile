@@ -4,11 +4,12 @@
 #                 run the test suite; no test skips itself (CAMBER_ALLOW_SKIPS=1 to allow skips)
 #   make test-ci - the same with CI=true: Hypothesis derandomised (the same examples every run)
 #   make bench  - the speed benchmarks (benchmarks/bench_*.py), each against its baseline (installs the bench extra)
+#   make notebooks - execute notebooks/*.ipynb and store them with their outputs and figures
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
 
-.PHONY: demo test test-ci bench clean
+.PHONY: demo test test-ci bench notebooks clean
 
 $(BIN)/python:
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "camber needs Python 3.11 or newer, found " + sys.version.split()[0])'
@@ -41,6 +42,9 @@ $(VENV)/.installed-bench: $(VENV)/.installed-test pyproject.toml
 
 bench: $(VENV)/.installed-bench
 	@for b in benchmarks/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
+
+notebooks: $(VENV)/.installed-test
+	$(BIN)/python notebooks/execute.py
 
 clean:
 	rm -rf $(VENV) camber-demo .pytest_cache

@@ -9,11 +9,14 @@ inputs not given are zero.  The whole horizon is one CasADi call (``mapaccum``),
 
 from __future__ import annotations
 
+import contextvars
+import functools
 import math
 import os
 import warnings
+from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Callable, Mapping
+from typing import Callable, Iterator, Mapping
 
 import casadi as ca
 import numpy as np
@@ -26,7 +29,35 @@ from .files import write_csv
 from .integrators import METHODS, stability, trajectory_function
 
 __all__ = ["simulate", "SimulationResult", "memory_estimate", "check_memory", "DIVERGENCE_FACTOR",
-           "RESOLUTION_STEPS"]
+           "RESOLUTION_STEPS", "simulation_hook"]
+
+#: the hook of :func:`simulation_hook` in the current context (None: simulate runs as written)
+_HOOK: contextvars.ContextVar = contextvars.ContextVar("camber_simulation_hook", default=None)
+
+
+@contextmanager
+def simulation_hook(hook: Callable) -> Iterator[None]:
+    """Route every :func:`simulate` call made in this context through ``hook``.
+
+    ``hook(run, *args, **kwargs)`` receives the plain simulation ``run`` (call it to simulate; its
+    own calls are not hooked) and :func:`simulate`'s arguments as given.  The hook is a context
+    variable, so other threads and contexts are unaffected; hooks nest (the inner one wins).
+    :mod:`camber.studies` uses it to record a manoeuvre's first simulation per case, run all the
+    cases' simulations as one mapped call, then replay each case with its result.
+
+    Parameters
+    ----------
+    hook : callable
+        ``hook(run, *args, **kwargs) -> SimulationResult``.
+    """
+    if not callable(hook):
+        raise CamberError(f"simulation_hook: expected a callable, got {type(hook).__name__}")
+    token = _HOOK.set(hook)
+    try:
+        yield
+    finally:
+        _HOOK.reset(token)
+
 
 #: a state has diverged when |x - x0| exceeds this many times max(max |x0|, 0.1) (SI units)
 DIVERGENCE_FACTOR = 1e3
@@ -330,7 +361,7 @@ def _divergence_error(cm: CompiledModel, X: np.ndarray, times: np.ndarray, x_ini
                        f"{hint}; or use 'semi-implicit' or 'cvodes'")
 
 
-def simulate(model: CompiledModel | Model, t, inputs: Mapping[str, Callable | np.ndarray | float] | None = None,
+def _simulate(model: CompiledModel | Model, t, inputs: Mapping[str, Callable | np.ndarray | float] | None = None,
              x0=None, params=None, method: str = "rk4", substeps: int = 1, rtol: float = 1e-10,
              atol: float = 1e-12, check: bool = True, memory_limit: float | None = None,
              progress: Callable[[float, float], None] | None = None) -> SimulationResult:
@@ -447,3 +478,25 @@ def simulate(model: CompiledModel | Model, t, inputs: Mapping[str, Callable | np
         data.update({n_: Y[i] for i, n_ in enumerate(cm.output_names)})
     groups = {"states": list(cm.state_names), "inputs": list(cm.input_names), "outputs": list(cm.output_names)}
     return SimulationResult(t, data, dict(cm.units), cm.name, method, groups)
+
+
+@functools.wraps(_simulate)
+def _unhooked(*args, **kwargs):
+    """The plain simulation, with no hook active during it (what a hook receives as ``run``; its
+    signature is :func:`simulate`'s)."""
+    token = _HOOK.set(None)
+    try:
+        return _simulate(*args, **kwargs)
+    finally:
+        _HOOK.reset(token)
+
+
+@functools.wraps(_simulate)
+def simulate(*args, **kwargs):
+    hook = _HOOK.get()
+    if hook is None:
+        return _simulate(*args, **kwargs)
+    return hook(_unhooked, *args, **kwargs)
+
+
+simulate.__name__ = simulate.__qualname__ = "simulate"

@@ -587,3 +587,41 @@ def test_result_access_and_plot(qc):
         r.plot(["nope"])
     import matplotlib.pyplot as plt
     plt.close(fig)
+
+
+def test_simulation_hook_routes_calls_in_its_context_only(qc):
+    """simulation_hook: the hook sees simulate's arguments and the plain run; the run it calls is not
+    hooked again; hooks nest; another thread (another context) is not hooked."""
+    import threading
+
+    from camber.codegen.simulate import simulation_hook
+
+    cm = qc[1]
+    t = np.linspace(0.0, 0.2, 21)
+    plain = simulate(cm, t, {"z_r": 0.01})
+    seen = []
+
+    def hook(run, *args, **kwargs):
+        seen.append((args[0].name, len(args[1]), sorted(kwargs)))
+        return run(*args, **kwargs)
+
+    def other(run, *args, **kwargs):
+        seen.append("inner")
+        return "replaced"
+
+    box = {}
+    with simulation_hook(hook):
+        res = simulate(cm, t, {"z_r": 0.01})
+        with simulation_hook(other):
+            assert simulate(cm, t) == "replaced"
+        thread = threading.Thread(target=lambda: box.setdefault("r", simulate(cm, t, {"z_r": 0.01})))
+        thread.start()
+        thread.join()
+    assert seen == [("quarter_car", 21, []), "inner"]
+    for name in cm.state_names:
+        np.testing.assert_array_equal(res[name], plain[name])
+        np.testing.assert_array_equal(box["r"][name], plain[name])
+    assert simulate.__name__ == "simulate" and "inputs" in str(__import__("inspect").signature(simulate))
+    with pytest.raises(CamberError, match="callable"):
+        with simulation_hook(42):
+            pass
