@@ -1,5 +1,6 @@
 # camber: two commands on a fresh machine (Python 3.11+, a C compiler and make):
-#   make demo   - create .venv, install camber, run the main job (writes camber-demo/report.md)
+#   make demo   - create .venv, install camber with its studies extra (Dask, pandas, xarray: the demo's study runs on
+#                 a local Dask cluster), run the main job (writes camber-demo/report.md)
 #   make test   - create .venv, install camber with its test extra (pytest, pytest-xdist, hypothesis, scipy, cmake),
 #                 run the test suite; no test skips itself (CAMBER_ALLOW_SKIPS=1 to allow skips)
 #   make test-ci - the same with CI=true: Hypothesis derandomised (the same examples every run)
@@ -20,11 +21,15 @@ $(VENV)/.installed: $(BIN)/python pyproject.toml
 	$(BIN)/python -m pip install --quiet -e .
 	@touch $@
 
+$(VENV)/.installed-studies: $(VENV)/.installed pyproject.toml
+	$(BIN)/python -m pip install --quiet -e '.[studies]'
+	@touch $@
+
 $(VENV)/.installed-test: $(VENV)/.installed pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	@touch $@
 
-demo: $(VENV)/.installed
+demo: $(VENV)/.installed-studies
 	$(BIN)/camber demo --out camber-demo --force
 
 # the suite runs on every core (pytest-xdist; one file per worker keeps module fixtures shared)

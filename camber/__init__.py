@@ -14,6 +14,7 @@ README and ``docs/`` hold complete, tested examples)::
     result = camber.fit("rig.csv", model="mf61", start="mf61_example.tir", out="fitted.tir")
     table = camber.suspension_derivatives("sedan")      # Maalej's suspension derivatives
     est = camber.identify("vehicle-handling", ["step.csv"], model=cm, estimate="C_f,C_r")   # identification
+    study = camber.sweep(cm, "bump", {"k_s": [2e4, 3e4], "c_s": [2e3, 3e3]})  # batch or Dask studies
 """
 
 from __future__ import annotations
@@ -43,6 +44,8 @@ _EXPORTS = {
     "problem": "camber.problems",
     "problem_names": "camber.problems",
     "identify": "camber.identification",
+    "sweep": "camber.studies",
+    "run_study": "camber.studies",
     "identification_names": "camber.identification",
     "maneuver_inputs": "camber.maneuvers",
     "MANEUVERS": "camber.maneuvers",

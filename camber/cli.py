@@ -709,6 +709,17 @@ def cmd_kinematics(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    from camber.studies import run_study
+
+    if args.workers is not None:
+        _positive("--workers", args.workers, integer=True)
+    result = run_study(args.study, args.out, scheduler=args.scheduler, workers=args.workers, quiet=args.quiet,
+                       force=args.force)
+    print(f"wrote {Path(args.out) / 'summary.csv'} ({len(result)} cases, {len(result.errors)} failed)")
+    return 0
+
+
 def cmd_demo(args) -> int:
     from camber.demo import run_demo
 
@@ -875,6 +886,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="sensitivity: wheel travel [mm] at which to differentiate (default 0, design)")
     s.add_argument("--force", action="store_true", help="overwrite existing output")
     s.set_defaults(func=cmd_kinematics)
+
+    s = sub.add_parser("sweep", help="a batch or Dask parameter study from a study file; summary table and plots")
+    s.add_argument("study", help="study file (TOML: model, manoeuvre, parameter ranges, metrics, sampling), or the "
+                   "name of a bundled one (quarter_car_ride)")
+    s.add_argument("--out", required=True, help="output directory (rerun into it to resume an interrupted study)")
+    s.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786 (default $CAMBER_DASK_SCHEDULER, "
+                   "else the file's [run] backend)")
+    s.add_argument("--workers", type=int, help="workers of the local Dask cluster (overrides the file's [run] workers)")
+    s.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+    s.add_argument("--force", action="store_true", help="replace a finished study's outputs")
+    s.set_defaults(func=cmd_sweep)
 
     s = sub.add_parser("demo", help="the main job on bundled defaults; writes DIR/report.md")
     s.add_argument("--out", default="camber-demo", help="output directory (default camber-demo/)")

@@ -24,7 +24,7 @@ from camber.models import compiled, model
 __all__ = ["run_demo"]
 
 FILES = ["report.md", "quarter_car_equations.tex", "quarter_car_bump.png", "quarter_car_random_road.png",
-         "quarter_car_bump.csv", "half_car_bump.png", "tyres", "fit", "export", "kinematics", "vehicle", "handling", "optimal"]
+         "quarter_car_bump.csv", "half_car_bump.png", "tyres", "fit", "export", "kinematics", "vehicle", "handling", "optimal", "study"]
 DEMO_TIR = "mf61_example.tir"
 DEMO_CLASSIC = "pacejka87_fy"
 DEMO_GEOMETRY = "sedan"
@@ -685,6 +685,55 @@ def _optimal_section(out: Path, force: bool, progress) -> list[str]:
     return lines
 
 
+#: the study of section 12 (camber/data/studies/)
+DEMO_STUDY = "quarter_car_ride"
+
+
+def _study_section(out: Path, force: bool, progress) -> list[str]:
+    """A small study: spring rate and damping against ride comfort, on a local Dask cluster."""
+    import importlib.util
+    import tomllib
+    from importlib import resources
+
+    from camber.studies import run_study
+
+    t0 = time.perf_counter()
+    path = Path(str(resources.files("camber.data").joinpath("studies", f"{DEMO_STUDY}.toml")))
+    study = tomllib.loads(path.read_text(encoding="utf-8"))
+    dask = importlib.util.find_spec("distributed") is not None
+    note = ""
+    if not dask:         # the core install: the same study in one process
+        study["run"]["backend"] = "local"
+        note = (" Dask is not installed here, so the study ran in this process (`pip install 'camber[studies]'` "
+                "runs it on a local cluster, as `make demo` does).")
+    result = run_study(study, out / "study", quiet=True, force=force)
+    m, st = result.metrics, result.stats
+    best = int(np.nanargmin(m["weighted_rms_z"]))
+    stiff = int(np.nanargmin(m["dynamic_load_coefficient_FL"]))
+    k, c = result.cases.values[:, 0], result.cases.values[:, 1]
+    corr = {name: np.corrcoef(np.c_[k, c, m[name]].T)[2, :2] for name in ("weighted_rms_z", "dynamic_load_coefficient_FL")}
+    where = (f"a local Dask cluster of {st.get('workers')} workers ({st['chunks']} chunks)" if st.get("backend") == "dask"
+             else "one process")
+    lines = ["## 12. A study: spring rate and damping against ride comfort", "",
+             f"The bundled study `{DEMO_STUDY}.toml`: the quarter car over the 80 mm bump at 10 m/s, with k_s and c_s "
+             f"drawn by a seeded Latin hypercube ({len(result)} cases, {len(result.errors)} failed), run on {where} "
+             f"in {st['seconds']:.1f} s; every case's simulation in one mapped call per chunk "
+             f"({st['mapped']} mapped, {st['looped']} looped).{note}", "",
+             "| | k_s [N/m] | c_s [N s/m] | weighted RMS body acceleration [m/s^2] | dynamic load coefficient |",
+             "|---|---|---|---|---|",
+             f"| most comfortable case | {k[best]:.0f} | {c[best]:.0f} | {m['weighted_rms_z'][best]:.3f} | "
+             f"{m['dynamic_load_coefficient_FL'][best]:.3f} |",
+             f"| best road holding | {k[stiff]:.0f} | {c[stiff]:.0f} | {m['weighted_rms_z'][stiff]:.3f} | "
+             f"{m['dynamic_load_coefficient_FL'][stiff]:.3f} |", "",
+             "Correlation with k_s, c_s: weighted RMS acceleration "
+             f"{corr['weighted_rms_z'][0]:+.2f}, {corr['weighted_rms_z'][1]:+.2f}; dynamic load coefficient "
+             f"{corr['dynamic_load_coefficient_FL'][0]:+.2f}, {corr['dynamic_load_coefficient_FL'][1]:+.2f}. "
+             "The table is `study/summary.csv`; `camber sweep quarter_car_ride --out DIR` runs the same.", "",
+             "![tornado](study/tornado.png)", "", "![scatter matrix](study/scatter_matrix.png)", "",
+             f"Study section: {time.perf_counter() - t0:.1f} s.", ""]
+    return lines
+
+
 def run_demo(out: Path, force: bool = False, progress: Callable[[str], None] = print) -> Path:
     """Run the demo into directory ``out``; return the path of the report.
 
@@ -709,7 +758,7 @@ def _run_demo(out: Path, final: Path, progress: Callable[[str], None]) -> None:
     lines = ["# camber demo", ""]
 
     # 1. derive -------------------------------------------------------------------------------
-    progress("1/11 deriving the quarter car (Lagrange and Newton-Euler)")
+    progress("1/12 deriving the quarter car (Lagrange and Newton-Euler)")
     t0 = time.perf_counter()
     qc = model("quarter_car")
     t_derive = time.perf_counter() - t0
@@ -731,7 +780,7 @@ def _run_demo(out: Path, final: Path, progress: Callable[[str], None]) -> None:
               f"Operations: {counts}. LaTeX: `quarter_car_equations.tex`.", ""]
 
     # 2. compile and linearise -------------------------------------------------------------------
-    progress("2/11 compiling (CasADi) and linearising about static equilibrium")
+    progress("2/12 compiling (CasADi) and linearising about static equilibrium")
     t0 = time.perf_counter()
     cm, hit = compiled("quarter_car")
     t_compile = time.perf_counter() - t0
@@ -757,7 +806,7 @@ def _run_demo(out: Path, final: Path, progress: Callable[[str], None]) -> None:
               f"{modes[1][2]:.3f} | undamped (c_s = 0) {f_undamped[1]:.3f} Hz; digest §1.8: 11.75 Hz, 0.45 |", ""]
 
     # 3. simulate ------------------------------------------------------------------------------
-    progress("3/11 simulating a bump at 10 m/s and an ISO 8608 class C road at 20 m/s")
+    progress("3/12 simulating a bump at 10 m/s and an ISO 8608 class C road at 20 m/s")
     inputs, T = maneuver_inputs(cm, "bump", 10.0)
     t = np.linspace(0, T, int(T / 1e-3) + 1)
     t0 = time.perf_counter()
@@ -787,7 +836,7 @@ def _run_demo(out: Path, final: Path, progress: Callable[[str], None]) -> None:
               "![random road](quarter_car_random_road.png)", ""]
 
     # 4. half car ------------------------------------------------------------------------------
-    progress("4/11 half car over the same bump")
+    progress("4/12 half car over the same bump")
     hc, _ = compiled("half_car")
     inputs, T = maneuver_inputs(hc, "bump", 10.0)
     t = np.linspace(0, T, int(T / 1e-3) + 1)
@@ -803,32 +852,36 @@ def _run_demo(out: Path, final: Path, progress: Callable[[str], None]) -> None:
               "![half car](half_car_bump.png)", ""]
 
     # 5. tyres ---------------------------------------------------------------------------------
-    progress(f"5/11 tyres: {DEMO_TIR} (Magic Formula) and Maalej's {DEMO_CLASSIC} (Table 3.3)")
+    progress(f"5/12 tyres: {DEMO_TIR} (Magic Formula) and Maalej's {DEMO_CLASSIC} (Table 3.3)")
     lines += _tyre_section(out, force)
 
     # 6. fitting --------------------------------------------------------------------------------
-    progress("6/11 fitting: MF 6.1 to synthetic rig data; Pacejka 1987 and the polynomial to Maalej's data")
+    progress("6/12 fitting: MF 6.1 to synthetic rig data; Pacejka 1987 and the polynomial to Maalej's data")
     lines += _fit_section(out, force, progress, final)
 
     # 7. C export -------------------------------------------------------------------------------
-    progress("7/11 C export: the quarter car built with make and run natively")
+    progress("7/12 C export: the quarter car built with make and run natively")
     lines += _export_section(out, force, cm)
 
     # 8. suspension kinematics -----------------------------------------------------------------
-    progress(f"8/11 suspension kinematics of the bundled '{DEMO_GEOMETRY}' geometry and its suspension derivatives")
+    progress(f"8/12 suspension kinematics of the bundled '{DEMO_GEOMETRY}' geometry and its suspension derivatives")
     lines += _kinematics_section(out, force)
 
     # 9. full vehicle -------------------------------------------------------------------------
-    progress("9/11 full vehicle: Maalej's Models A and B, braking from 48 mph and a lane change at 80 km/h")
+    progress("9/12 full vehicle: Maalej's Models A and B, braking from 48 mph and a lane change at 80 km/h")
     lines += _vehicle_section(out, force, progress)
 
     # 10. handling tests ----------------------------------------------------------------------
-    progress("10/11 handling: ISO 3888-1 double lane change and FMVSS 126 sine with dwell on Model A")
+    progress("10/12 handling: ISO 3888-1 double lane change and FMVSS 126 sine with dwell on Model A")
     lines += _handling_section(out, force, progress)
 
     # 11. optimal control ---------------------------------------------------------------------
-    progress("11/11 optimal control: the minimum-time ISO 3888-1 lane change on the single track")
+    progress("11/12 optimal control: the minimum-time ISO 3888-1 lane change on the single track")
     lines += _optimal_section(out, force, progress)
+
+    # 12. a study --------------------------------------------------------------------------------
+    progress(f"12/12 a study: spring rate and damping against ride comfort ({DEMO_STUDY}, local Dask cluster)")
+    lines += _study_section(out, force, progress)
     lines += [f"Total demo time {time.perf_counter() - t_start:.1f} s.", ""]
     with atomic_write(out / "report.md", force=force) as fh:
         fh.write("\n".join(lines))

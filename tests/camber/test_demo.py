@@ -16,8 +16,8 @@ def test_demo_writes_report_with_figures(demo_run):
     for fig in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report):
         assert (out / fig).read_bytes()[:4] == b"\x89PNG"
     # 3 vehicle, 4 MF tyre, 1 classic tyre, 1 fit figure, 5 kinematics, 4 full vehicle, 3 ISO 3888-1, 4 FMVSS 126,
-    # 4 minimum-time lane change
-    assert len(re.findall(r"!\[", report)) == 29
+    # 4 minimum-time lane change, 2 study plots
+    assert len(re.findall(r"!\[", report)) == 31
     # Maalej Table 3.3 curves: every computed value equals the digest's recomputed one in brackets
     pairs = re.findall(r"(-?\d+) \[(-?\d+)\]", report)
     assert len(pairs) == 12 and all(a == b for a, b in pairs)
@@ -274,3 +274,30 @@ def test_demo_minimum_time_lane_change_beats_the_driver_inside_the_cones(demo_ru
     for name in ("X", "Y", "psi"):
         np.testing.assert_allclose(np.interp(ocp["t"], rep["t"], rep[name]), ocp[name], atol=1e-6)
     assert f"{meta['minimum_time']:.3f}" in demo_run.report.split("## 11. Optimal control")[1]
+
+
+# --- section 12: the study -------------------------------------------------------------------------
+
+def test_demo_study_ran_on_the_cluster_and_equals_the_manoeuvre(demo_run):
+    """The study's table: 24 Latin-hypercube cases, none failed, run on a local Dask cluster (the
+    test extra installs dask); two of its rows recomputed by the bump manoeuvre itself, one case at
+    a time, agree to 1e-10; the report's best case is the table's."""
+    import csv
+
+    import numpy as np
+
+    import camber
+
+    assert demo_run.status == 0, demo_run.stderr[-2000:]
+    rows = list(csv.DictReader((demo_run.out / "study" / "summary.csv").open()))
+    assert len(rows) == 24 and not any(r["error"] for r in rows)
+    section = demo_run.report.split("## 12. A study")[1]
+    assert "local Dask cluster of 2 workers" in section
+    cm, _ = camber.compiled("quarter_car")
+    for r in (rows[0], rows[17]):
+        own = camber.maneuver("bump", speed=10.0, duration=1.5).run(cm, params={"k_s": float(r["k_s"]),
+                                                                             "c_s": float(r["c_s"])})
+        for metric in ("weighted_rms_z", "dynamic_load_coefficient_FL", "working_space_FL"):
+            np.testing.assert_allclose(float(r[metric]), own.metrics[metric], rtol=1e-10)
+    best = min(rows, key=lambda r: float(r["weighted_rms_z"]))
+    assert f"| most comfortable case | {float(best['k_s']):.0f} | {float(best['c_s']):.0f} |" in section

@@ -1,0 +1,561 @@
+"""``camber.sweep``: a study of many cases, in this process or on a Dask cluster.
+
+The cases (:mod:`.sampling`) are cut into chunks; each chunk is one task ``(kind, spec, cases)``
+(:func:`camber.studies.tasks.run_chunk`) that runs its cases as one vectorised call where it can.
+
+* ``backend='local'``: the chunks run here, one after the other (each one already uses every
+  core through CasADi's thread map).
+* ``backend='dask'``: the chunks are submitted to a ``dask.distributed`` cluster: the scheduler
+  at ``scheduler`` (``'tcp://host:8786'``), else at ``$CAMBER_DASK_SCHEDULER``, else a
+  ``LocalCluster`` of ``workers`` processes (default 2) with one thread each.  The compiled model
+  is scattered once to every worker as its serialised CasADi Functions; results are collected as
+  they complete (``as_completed``) into the table; a chunk whose worker dies is rerun by Dask on
+  another worker (and ``retries`` more times on an error).
+
+With ``out`` every finished chunk is written at once (``out/chunks/chunk_NNNNN.json``, atomically)
+next to ``out/study.json`` (the study's fingerprint); running the same study into the same
+directory again skips the chunks already there (resume), a different study is refused unless
+``force``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import sys
+import time
+import uuid
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Mapping
+
+import numpy as np
+
+from camber.symbolic.errors import CamberError, canonical_name, one_of
+
+from .sampling import CaseTable, case_table
+from .tasks import ChunkResult, Kinematics, ModelRef, Simulation, run_chunk
+
+__all__ = ["sweep", "SweepResult", "BACKENDS", "SCHEDULER_ENV", "optional"]
+
+BACKENDS = ("local", "dask")
+#: environment variable naming a Dask scheduler address (``tcp://host:8786``)
+SCHEDULER_ENV = "CAMBER_DASK_SCHEDULER"
+#: the optional packages of the studies and the extra that installs them
+EXTRA = {"pandas": "studies", "dask": "studies", "distributed": "studies", "xarray": "studies"}
+
+
+def optional(module: str, purpose: str = "camber.studies"):
+    """Import an optional package of the studies, or raise a one-line CamberError naming it, what
+    needs it and the extra (as :func:`camber.symbolic.parameters.optional_module` does for pandas
+    and python-control, with the ``studies`` extra)."""
+    from importlib import import_module
+
+    try:
+        return import_module(module)
+    except ImportError:
+        top = module.split(".")[0]
+        extra = EXTRA.get(top, "studies")
+        raise CamberError(f"{purpose} needs {top}, which is not installed: pip install 'camber[{extra}]'") from None
+
+
+@dataclass
+class SweepResult:
+    """The outcome of a study: one row per case.
+
+    Attributes
+    ----------
+    cases : CaseTable
+        Parameter values per case (SI).
+    metrics : dict of numpy.ndarray
+        One column per metric (NaN where a case failed).
+    units : dict
+        Unit of every parameter and metric column.
+    errors : dict
+        ``{case number: one-line error}`` of the failed cases.
+    stats : dict
+        ``chunks``, ``chunks_run``, ``chunks_skipped`` (resumed), ``mapped`` and ``looped``
+        simulations, ``seconds`` (wall clock), ``task_seconds`` (time inside the tasks),
+        ``backend``, ``workers``; on Dask also ``chunk_workers`` ``{chunk: worker address}`` and
+        ``workers_seen``.
+    histories : dict, optional
+        ``{'t': times [s], 'signals': {name: n_cases x n_samples}, 'units': {...}}`` when asked for.
+    """
+
+    cases: CaseTable
+    metrics: dict
+    units: dict = field(default_factory=dict)
+    errors: dict = field(default_factory=dict)
+    stats: dict = field(default_factory=dict)
+    histories: dict | None = None
+
+    def __len__(self) -> int:
+        return len(self.cases)
+
+    @property
+    def metric_names(self) -> list[str]:
+        return list(self.metrics)
+
+    def columns(self) -> dict:
+        """``{column: array}``: ``case``, the parameters, the metrics and ``error`` (text, '' if none)."""
+        out = {"case": np.arange(len(self.cases))}
+        out.update({n: self.cases.values[:, k] for k, n in enumerate(self.cases.names)})
+        out.update(self.metrics)
+        out["error"] = np.array([self.errors.get(i, "") for i in range(len(self.cases))], dtype=object)
+        return out
+
+    def to_frame(self):
+        """A pandas DataFrame: the parameters, the metrics and an ``error`` column, indexed by case.
+
+        Needs pandas (``pip install 'camber[studies]'``).
+        """
+        pd = optional("pandas", "SweepResult.to_frame")
+        cols = self.columns()
+        index = cols.pop("case")
+        df = pd.DataFrame(cols, index=pd.Index(index, name="case"))
+        df.attrs["units"] = dict(self.units)
+        return df
+
+    @property
+    def table(self):
+        """:meth:`to_frame` (a pandas DataFrame)."""
+        return self.to_frame()
+
+    def failed(self) -> list[dict]:
+        """``[{'case': i, **parameters, 'error': text}]`` of every failed case."""
+        return [dict(case=i, **self.cases.case(i), error=e) for i, e in sorted(self.errors.items())]
+
+    def to_csv(self, path, force: bool = False) -> Path:
+        """Write :meth:`columns` as CSV (bare SI names; atomically)."""
+        from camber.codegen.files import write_csv
+
+        cols = self.columns()
+        names = list(cols)
+        rows = [[cols[n][i] if n != "case" else int(cols[n][i]) for n in names] for i in range(len(self.cases))]
+        return write_csv(path, names, rows, force=force)
+
+    def to_xarray(self):
+        """The time histories as an xarray Dataset (dims ``case``, ``time``; one variable per signal,
+        its unit in ``attrs``; the parameters as ``case`` coordinates).  Needs ``histories=True``."""
+        if self.histories is None or self.histories.get("signals") is None:
+            raise CamberError("sweep: no time histories kept; run the sweep with histories=True")
+        xr = optional("xarray", "SweepResult.to_xarray")
+        h = self.histories
+        coords = {"case": np.arange(len(self.cases)), "time": np.asarray(h["t"], float)}
+        coords.update({n: ("case", self.cases.values[:, k]) for k, n in enumerate(self.cases.names)})
+        data = {n: (("case", "time"), v, {"units": h["units"].get(n, "")}) for n, v in h["signals"].items()}
+        return xr.Dataset(data, coords=coords)
+
+    def save_histories(self, directory, force: bool = False) -> list[Path]:
+        """Write each case's time histories as ``case_NNNNN.csv`` (``t`` and every signal) into ``directory``."""
+        from camber.codegen.files import write_csv
+
+        if self.histories is None or self.histories.get("signals") is None:
+            raise CamberError("sweep: no time histories kept; run the sweep with histories=True")
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        sig = self.histories["signals"]
+        names = list(sig)
+        paths = []
+        for i in range(len(self.cases)):
+            cols = np.column_stack([self.histories["t"]] + [sig[n][i] for n in names])
+            paths.append(write_csv(d / f"case_{i:05d}.csv", ["t"] + names, cols, force=force))
+        return paths
+
+
+# ------------------------------------------------------------------------------------------------
+# chunk files (resume)
+# ------------------------------------------------------------------------------------------------
+
+def _fingerprint(model_key: str, kind: str, described: str, cases: CaseTable, chunk: int) -> str:
+    h = hashlib.sha256()
+    for part in (model_key, kind, described, repr(cases.names), str(chunk)):
+        h.update(part.encode())
+        h.update(b"|")
+    h.update(np.ascontiguousarray(cases.values, float).tobytes())
+    return h.hexdigest()
+
+
+def _chunk_path(out: Path, k: int) -> Path:
+    return out / "chunks" / f"chunk_{k:05d}.json"
+
+
+def _write_chunk(out: Path, k: int, fingerprint: str, res: ChunkResult) -> None:
+    from camber.codegen.files import atomic_write, jsonable
+
+    body = {"study": fingerprint, "chunk": k, "indices": res.indices.tolist(),
+            "metrics": {n: [None if not np.isfinite(v) else float(v) for v in col] for n, col in res.metrics.items()},
+            "units": res.units, "errors": {str(i): e for i, e in res.errors.items()}, "stats": jsonable(res.stats)}
+    path = _chunk_path(out, k)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_write(path, force=True) as fh:
+        json.dump(body, fh)
+    if res.histories is not None and res.histories.get("signals") is not None:
+        hp = path.with_suffix(".npz")
+        tmp = hp.with_name(hp.stem + ".tmp.npz")
+        np.savez(tmp, t=res.histories["t"], **{f"s_{n}": v for n, v in res.histories["signals"].items()})
+        os.replace(tmp, hp)
+
+
+def _read_chunk(out: Path, k: int, fingerprint: str, histories: bool) -> ChunkResult | None:
+    path = _chunk_path(out, k)
+    if not path.is_file():
+        return None
+    try:
+        body = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None                  # a torn or foreign file: run the chunk again
+    if body.get("study") != fingerprint or body.get("chunk") != k:
+        return None
+    hist = None
+    if histories:
+        hp = path.with_suffix(".npz")
+        if not hp.is_file():
+            return None
+        with np.load(hp) as z:
+            hist = {"t": z["t"], "signals": {n[2:]: z[n] for n in z.files if n.startswith("s_")}, "units": {}}
+    metrics = {n: np.array([np.nan if v is None else v for v in col], float) for n, col in body["metrics"].items()}
+    return ChunkResult(np.asarray(body["indices"], int), metrics, body.get("units", {}),
+                       {int(i): e for i, e in body.get("errors", {}).items()}, hist, dict(body.get("stats", {})))
+
+
+def _prepare_out(out: Path, fingerprint: str, force: bool, about: dict) -> None:
+    from camber.codegen.files import atomic_write
+
+    manifest = out / "study.json"
+    if manifest.is_file():
+        try:
+            old = json.loads(manifest.read_text(encoding="utf-8")).get("fingerprint")
+        except (OSError, ValueError):
+            old = None
+        if old != fingerprint and not force:
+            raise CamberError(f"{manifest}: holds a different study (its chunks would be mixed with this one's); "
+                              "use another output directory or force=True (--force) to start over")
+    if force:
+        chunks = out / "chunks"
+        if chunks.is_dir():
+            for f in chunks.iterdir():
+                if f.name.startswith("chunk_"):
+                    f.unlink()
+    out.mkdir(parents=True, exist_ok=True)
+    with atomic_write(manifest, force=True) as fh:
+        json.dump({"fingerprint": fingerprint, **about}, fh, indent=1)
+
+
+# ------------------------------------------------------------------------------------------------
+# execution
+# ------------------------------------------------------------------------------------------------
+
+def _client(scheduler, workers: int | None):
+    """``(client, owned)`` for ``scheduler`` (address, Client, or None: a new LocalCluster); ``owned`` is
+    False for the caller's Client, True for a Client of ours, or the LocalCluster we started."""
+    distributed = optional("distributed", "sweep(backend='dask')")
+    if isinstance(scheduler, distributed.Client):
+        return scheduler, False
+    address = scheduler or os.environ.get(SCHEDULER_ENV) or None
+    if address:
+        try:
+            return distributed.Client(address, timeout="20s"), True
+        except (OSError, TimeoutError) as exc:
+            raise CamberError(f"Dask scheduler '{address}': cannot connect ({exc})") from None
+    n = 2 if workers is None else int(workers)
+    if n < 1:
+        raise CamberError(f"workers: must be a positive integer, got {workers}")
+    try:
+        cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                                           worker_dashboard_address=None, silence_logs=40)
+    except RuntimeError as exc:
+        raise CamberError(f"cannot start a Dask LocalCluster of {n} workers ({exc}); a script that starts one must "
+                          "run it under `if __name__ == \"__main__\":`") from None
+    return distributed.Client(cluster), cluster
+
+
+def _remote_chunk(kind, spec, cases):
+    """What a Dask worker runs (Dask resolves the scattered model future to the ModelRef); the
+    worker's address goes into the chunk's stats."""
+    res = run_chunk(kind, spec, cases)
+    try:
+        res.stats["worker"] = optional("distributed").get_worker().address
+    except (CamberError, ValueError):  # pragma: no cover - not on a worker
+        pass
+    return res
+
+
+def _run(kind: str, spec: dict, chunks: list, backend: str, scheduler, workers, on_result: Callable,
+         retries: int) -> dict:
+    """Run ``chunks`` (``[(k, cases)]``); ``on_result(k, ChunkResult)`` as each one completes."""
+    if backend == "local":
+        for k, cases in chunks:
+            on_result(k, run_chunk(kind, spec, cases))
+        return {"workers": 1}
+    distributed = optional("distributed", "sweep(backend='dask')")
+    client, owned = _client(scheduler, workers)
+    try:
+        n_workers = len(client.scheduler_info().get("workers", {})) or 1
+        remote = dict(spec)
+        if spec.get("model") is not None:
+            remote["model"] = client.scatter(spec["model"], broadcast=True)
+        remote["threads"] = spec.get("threads") or 1
+        futures = {}
+        run_id = uuid.uuid4().hex[:8]
+        for k, cases in chunks:
+            fut = client.submit(_remote_chunk, kind, remote, cases, key=f"camber-chunk-{spec['_fp'][:12]}-{run_id}-{k}",
+                                retries=retries, pure=False)
+            futures[fut] = k
+        for fut in distributed.as_completed(list(futures)):
+            k = futures[fut]
+            try:
+                res = fut.result()
+            except Exception as exc:      # the whole chunk failed (after Dask's retries): report its cases
+                text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+                idx = dict(chunks)[k][0]
+                res = ChunkResult(np.asarray(idx, int), {}, {}, {int(i): f"task failed: {text}" for i in idx}, None,
+                                  {"mapped": 0, "looped": 0, "seconds": 0.0})
+            on_result(k, res)
+        return {"workers": n_workers}
+    finally:
+        if owned is not False:              # a Client the caller passed stays open
+            client.close()
+        if not isinstance(owned, bool):     # the LocalCluster we started
+            owned.close()
+
+
+def _describe(kind: str, spec: dict) -> str:
+    """Text that identifies the study's task (for the fingerprint)."""
+    if kind == "maneuver":
+        what = repr(spec["maneuver"])
+    elif kind == "kinematics":
+        job = spec["kinematics"]
+        what = repr((job.analysis, job.axle, job.n, job.range))
+    else:
+        sim = spec["simulation"]
+        inputs = sim.inputs if isinstance(sim.inputs, (str, type(None))) else \
+            repr(sorted(sim.inputs)) if isinstance(sim.inputs, Mapping) else getattr(sim.inputs, "__name__", "f")
+        what = repr((sim.duration, sim.dt, inputs, repr(sim.x0), sim.method, sim.output_every, sim.speed, sim.check))
+    metrics = spec.get("metrics")
+    mtext = repr(sorted(metrics) if isinstance(metrics, Mapping) else
+                 [m if isinstance(m, str) else getattr(m, "__name__", "f") for m in (metrics or [])]) \
+        if metrics is not None else "default"
+    return "|".join([what, mtext, repr(spec.get("base_params")), str(spec.get("histories", False))])
+
+
+def sweep(cm, maneuver=None, parameters=None, *, mode: str = "grid", n: int | None = None, seed: int | None = 0,
+          metrics=None, histories: bool = False, options: Mapping | None = None, params: Mapping | None = None,
+          backend: str = "local", scheduler=None, workers: int | None = None, chunk_size: int | None = None,
+          out: str | Path | None = None, force: bool = False, threads: int | None = None, native: bool = False,
+          retries: int = 2, progress: Callable[[int, int, int, float], None] | None = None) -> SweepResult:
+    """Run a study: one manoeuvre or simulation per case, a table of parameters and metrics.
+
+    Parameters
+    ----------
+    cm : CompiledModel, str or None
+        The compiled model (a bundled model's name is compiled with :func:`camber.compiled`);
+        None for a :class:`~camber.studies.tasks.Kinematics` study.
+    maneuver : str, Maneuver, Simulation or Kinematics
+        A manoeuvre by name (``'bump'``, ``'iso4138'`` ...; its ``options``), a manoeuvre object
+        (``camber.maneuver(name, **options)``), a :class:`~camber.studies.tasks.Simulation`, or a
+        :class:`~camber.studies.tasks.Kinematics` analysis (the parameters are then hardpoint
+        coordinates ``'front.upper_outer.z'`` [m]; metrics ``'design:camber_FL'``, ``'range:toe_FL'``).
+    parameters : dict or CaseTable
+        ``{parameter name: values or distribution}`` (see :mod:`camber.studies.sampling`; SI
+        units, the model's parameter names), or a ready case table.
+    mode : {'grid', 'monte-carlo', 'latin-hypercube'}
+    n : int, optional
+        Number of cases of Monte Carlo and the Latin hypercube.
+    seed : int, optional
+        Random seed of the sampling.
+    metrics : list or dict, optional
+        Manoeuvre: names of its metrics to keep (default all its scalar metrics and ``passed``);
+        simulation: ``'statistic:signal'`` (``'rms:body_acceleration'``; default rms and peak
+        of every output).  Callables ``f(result) -> float`` (a ``ManeuverResult`` or
+        ``SimulationResult``) are metrics too, named by the dict key or the function's name.
+    histories : bool
+        Keep every case's time histories (:meth:`SweepResult.to_xarray`,
+        :meth:`SweepResult.save_histories`).
+    options : dict, optional
+        Options of a manoeuvre given by name.
+    params : dict, optional
+        Parameter values of every case besides the swept ones ``{name: SI value}``.
+    backend : {'local', 'dask'}
+    scheduler : str or distributed.Client, optional
+        Dask scheduler address (default ``$CAMBER_DASK_SCHEDULER``, else a ``LocalCluster``).
+    workers : int, optional
+        Workers of the ``LocalCluster`` (default 2).
+    chunk_size : int, optional
+        Cases per task (default: every case in one task locally; four tasks per worker on Dask).
+    out : str or Path, optional
+        Directory for the per-chunk results (resume: finished chunks are read back, not rerun).
+    force : bool
+        Start over in an ``out`` holding another study's (or this study's) chunks.
+    threads : int, optional
+        Threads of CasADi's map per task (default all cores locally, 1 per Dask worker).
+    native : bool
+        Run the cases as generated C (compiled once, cached).
+    retries : int
+        Dask retries of a task that raised.
+    progress : callable, optional
+        ``progress(done, failed, total, elapsed_s)`` after every chunk.
+
+    Returns
+    -------
+    SweepResult
+    """
+    from camber.codegen.compiled import CompiledModel
+    from camber.maneuvers.base import Maneuver
+
+    if isinstance(maneuver, Kinematics):
+        return _sweep_kinematics(maneuver, parameters, mode, n, seed, metrics, histories, backend, scheduler,
+                                 workers, chunk_size, out, force, retries, progress)
+    if isinstance(cm, str):
+        from camber.models import compiled
+
+        cm, _ = compiled(cm)
+    if not isinstance(cm, CompiledModel):
+        raise CamberError(f"sweep: expected a compiled model (camber.compiled(name)[0]) or a model name, got {cm!r}")
+    backend = canonical_name(backend, BACKENDS) if isinstance(backend, str) else backend
+    if backend not in BACKENDS:
+        raise one_of("sweep backend", str(backend), BACKENDS, sort=False)
+    cases = case_table(parameters, mode, n, seed)
+    for name in cases.names:
+        if name not in cm.parameter_names:
+            raise one_of("parameter to sweep", name, cm.parameter_names, context=f"model '{cm.name}'", sort=False)
+    if isinstance(maneuver, Simulation):
+        kind, spec = "simulation", {"simulation": maneuver}
+    elif isinstance(maneuver, Maneuver):
+        if options:
+            raise CamberError("sweep: give the options to camber.maneuver(...) or the name with options=, not both")
+        kind, spec = "maneuver", {"maneuver": (maneuver.name, dict(maneuver.values))}
+    elif isinstance(maneuver, str):
+        from camber.maneuvers import maneuver as make
+
+        m = make(maneuver, **dict(options or {}))          # validates the name and options now
+        m.check(cm)
+        kind, spec = "maneuver", {"maneuver": (m.name, dict(m.values))}
+    else:
+        raise CamberError("sweep: expected a manoeuvre name, a Maneuver, a Simulation or a Kinematics, "
+                          f"got {maneuver!r}")
+    base = cm.parameter_vector(params)                      # checks the names and values
+    spec.update(model=ModelRef(cm), metrics=metrics, histories=bool(histories), native=bool(native),
+                threads=threads, base_params=base.tolist())
+    return _execute(kind, spec, cases, spec["model"].key, backend, scheduler, workers, chunk_size, out, force,
+                    retries, progress, histories, {"model": cm.name})
+
+
+def _sweep_kinematics(job: Kinematics, parameters, mode, n, seed, metrics, histories, backend, scheduler, workers,
+                      chunk_size, out, force, retries, progress) -> SweepResult:
+    """:func:`sweep` of a :class:`Kinematics` job (hardpoint coordinates as the parameters)."""
+    backend = canonical_name(backend, BACKENDS) if isinstance(backend, str) else backend
+    if backend not in BACKENDS:
+        raise one_of("sweep backend", str(backend), BACKENDS, sort=False)
+    cases = case_table(parameters, mode, n, seed)
+    data, label = job.data()
+    for name in cases.names:
+        job.check_parameter(name, data)
+    spec = {"kinematics": job, "metrics": metrics, "histories": bool(histories), "model": None}
+    key = hashlib.sha256(repr(sorted(data.items())).encode()).hexdigest()
+    return _execute("kinematics", spec, cases, key, backend, scheduler, workers, chunk_size, out, force, retries,
+                    progress, histories, {"geometry": label})
+
+
+def _execute(kind: str, spec: dict, cases: CaseTable, model_key: str, backend: str, scheduler, workers, chunk_size,
+             out, force: bool, retries: int, progress, histories: bool, about: dict) -> SweepResult:
+    """Chunk the cases, skip the chunks ``out`` already holds, run the rest, assemble the result."""
+    N = len(cases)
+    if chunk_size is None:
+        chunk = N if backend == "local" else max(1, math.ceil(N / (4 * (workers or 2))))
+    else:
+        chunk = int(chunk_size)
+        if chunk < 1:
+            raise CamberError(f"chunk_size: must be a positive integer, got {chunk_size}")
+    fp = _fingerprint(model_key, kind, _describe(kind, spec), cases, chunk)
+    spec["_fp"] = fp
+    chunks = [(k, (np.arange(s, min(N, s + chunk)), list(cases.names), cases.values[s:s + chunk]))
+              for k, s in enumerate(range(0, N, chunk))]
+    outdir = Path(out) if out is not None else None
+    results: dict = {}
+    skipped = 0
+    if outdir is not None:
+        _prepare_out(outdir, fp, force, {**about, "kind": kind, "cases": N, "chunk_size": chunk,
+                                         "parameters": cases.names, "mode": cases.mode, "seed": cases.seed})
+        todo = []
+        for k, c in chunks:
+            got = None if force else _read_chunk(outdir, k, fp, bool(histories))
+            if got is not None:
+                results[k] = got
+                skipped += 1
+            else:
+                todo.append((k, c))
+    else:
+        todo = chunks
+    start = time.perf_counter()
+    counts = {"done": sum(len(r.indices) for r in results.values()),
+              "failed": sum(len(r.errors) for r in results.values())}
+
+    def on_result(k: int, res: ChunkResult) -> None:
+        results[k] = res
+        if outdir is not None:
+            _write_chunk(outdir, k, fp, res)
+        counts["done"] += len(res.indices)
+        counts["failed"] += len(res.errors)
+        if progress is not None:
+            progress(counts["done"], counts["failed"], N, time.perf_counter() - start)
+
+    if progress is not None and skipped:
+        progress(counts["done"], counts["failed"], N, 0.0)
+    info = _run(kind, spec, todo, backend, scheduler, workers, on_result, retries) if todo else {"workers": 0}
+    return _assemble(cases, results, len(chunks), len(todo), skipped, time.perf_counter() - start, backend,
+                     info, bool(histories))
+
+
+def _assemble(cases: CaseTable, results: dict, n_chunks: int, n_run: int, skipped: int, seconds: float,
+              backend: str, info: dict, histories: bool) -> SweepResult:
+    N = len(cases)
+    metrics: dict = {}
+    units = {n: "" for n in cases.names}
+    errors: dict = {}
+    stats = {"chunks": n_chunks, "chunks_run": n_run, "chunks_skipped": skipped, "mapped": 0, "looped": 0,
+             "seconds": seconds, "task_seconds": 0.0, "backend": backend, **info}
+    hist = None
+    for k in sorted(results):
+        r = results[k]
+        for name, col in r.metrics.items():
+            metrics.setdefault(name, np.full(N, np.nan))[r.indices] = col
+        for name, u in r.units.items():
+            units.setdefault(name, u)
+        errors.update(r.errors)
+        for key in ("mapped", "looped"):
+            stats[key] += int(r.stats.get(key, 0))
+        stats["task_seconds"] += float(r.stats.get("seconds", 0.0))
+        if "worker" in r.stats:
+            stats.setdefault("chunk_workers", {})[k] = r.stats["worker"]
+        if histories and r.histories is not None and r.histories.get("signals") is not None:
+            if hist is None:
+                hist = {"t": np.asarray(r.histories["t"], float),
+                        "signals": {n: np.full((N, v.shape[1]), np.nan) for n, v in r.histories["signals"].items()},
+                        "units": dict(r.histories.get("units") or {})}
+            for n, v in r.histories["signals"].items():
+                if n in hist["signals"]:
+                    hist["signals"][n][r.indices] = v
+    for i in errors:
+        for col in metrics.values():
+            col[i] = np.nan
+    if "chunk_workers" in stats:
+        stats["workers_seen"] = sorted(set(stats["chunk_workers"].values()))
+    return SweepResult(cases, metrics, units, dict(sorted(errors.items())), stats, hist)
+
+
+def progress_line(stream=None, label: str = "sweep") -> Callable[[int, int, int, float], None]:
+    """A ``progress(done, failed, total, elapsed)`` that rewrites one line on ``stream`` (stderr):
+    cases done / failed / remaining and the estimated time left (from the rate so far)."""
+    stream = stream or sys.stderr
+
+    def show(done: int, failed: int, total: int, elapsed: float) -> None:
+        left = total - done
+        eta = f"{elapsed / done * left:.0f} s" if done and elapsed > 0 else "?"
+        end = "\n" if left == 0 else "\r"
+        stream.write(f"{label}: {done}/{total} cases done, {failed} failed, {left} remaining, about {eta} left{end}")
+        stream.flush()
+
+    return show
