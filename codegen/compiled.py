@@ -222,15 +222,9 @@ class CompiledModel:
         return C, D
 
     def _signal_names(self, outputs) -> list[str]:
-        """Output names for C and D: given (outputs or states), or every output (every state if none)."""
-        if outputs is None:
-            return list(self.output_names or self.state_names)
-        names = [outputs] if isinstance(outputs, str) else list(outputs)
-        for k in names:
-            if k not in self.output_names and k not in self.state_names:
-                raise one_of("output or state", k, self.output_names + self.state_names,
-                             context=f"model '{self.name}'", sort=False)
-        return names
+        from camber.symbolic.model import signal_names
+
+        return signal_names(outputs, self.output_names, self.state_names, self.name)
 
     def state_space(self, x="equilibrium", u=None, p=None, outputs=None):
         """The linearisation as a ``control.StateSpace`` with named states, inputs and outputs.

@@ -197,6 +197,25 @@ class OperationCounts:
                 f"({self.subexpressions} common subexpressions)")
 
 
+def signal_names(outputs, output_names: Sequence[str], state_names: Sequence[str], model: str) -> list[str]:
+    """The signals of a state-space model's C and D rows: ``outputs`` (output or state names, or one
+    name) checked against the model's, or every output (every state if it has none).
+
+    Raises
+    ------
+    CamberError
+        One line naming the unknown signal, the model and the valid names.
+    """
+    if outputs is None:
+        return list(output_names or state_names)
+    names = [outputs] if isinstance(outputs, str) else list(outputs)
+    for k in names:
+        if k not in output_names and k not in state_names:
+            raise one_of("output or state", k, list(output_names) + list(state_names), context=f"model '{model}'",
+                         sort=False)
+    return names
+
+
 @dataclass
 class Model:
     """A vehicle (or any mechanical) model in symbolic form.
@@ -596,15 +615,7 @@ class Model:
         return C, D
 
     def _signal_names(self, outputs) -> list[str]:
-        """Output names for C and D: given (outputs or states), or every output (every state if none)."""
-        if outputs is None:
-            return list(self.output_names or self.state_names)
-        names = [outputs] if isinstance(outputs, str) else list(outputs)
-        for k in names:
-            if k not in self.outputs and k not in self.state_names:
-                raise one_of("output or state", k, self.output_names + self.state_names,
-                             context=f"model '{self.name}'", sort=False)
-        return names
+        return signal_names(outputs, self.output_names, self.state_names, self.name)
 
     def state_space(self, x=None, inputs=None, params=None, outputs: Sequence[str] | None = None):
         """The linearisation as a ``control.StateSpace`` with named states, inputs and outputs.
