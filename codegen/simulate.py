@@ -203,12 +203,14 @@ def _initial_state(cm: CompiledModel, x0, u0: np.ndarray, p: np.ndarray) -> np.n
 
 
 def _memo(cm: CompiledModel, key, build):
-    """Keep the few most recent lifted Functions of a compiled model (they are costly to build)."""
-    if key not in cm.memo:
-        while len(cm.memo) >= 8:
-            cm.memo.pop(next(iter(cm.memo)))
-        cm.memo[key] = build()
-    return cm.memo[key]
+    """Keep the few most recent lifted Functions of a compiled model (they are costly to build), in
+    ``cm.memo['camber.codegen.simulate']``: other users of ``cm.memo`` keep their own entries."""
+    store = cm.memo.setdefault("camber.codegen.simulate", {})
+    if key not in store:
+        while len(store) >= 8:
+            store.pop(next(iter(store)))
+        store[key] = build()
+    return store[key]
 
 
 def _available_memory() -> float:

@@ -125,7 +125,7 @@ def pyproject():
 
 def test_spdx_licence_and_licence_files(pyproject):
     project = pyproject["project"]
-    assert project["license"] == "MIT AND BSD-3-Clause"     # SPDX expression, not the deprecated table
+    assert project["license"] == "MIT AND BSD-3-Clause AND BSD-2-Clause"     # SPDX expression, not the deprecated table
     assert pyproject["build-system"]["requires"] == ["setuptools>=77"]
     assert "LICENSE" in project["license-files"]
     text = (ROOT / "LICENSE").read_text()

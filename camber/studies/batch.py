@@ -23,6 +23,7 @@ residual and its Jacobian mapped over the cases and the least-squares steps batc
 from __future__ import annotations
 
 import math
+import threading
 import os
 from dataclasses import dataclass
 
@@ -47,17 +48,20 @@ BLOCK_BYTES = 64 * 2**20
 MEMO_SIZE = 32
 
 
+_MEMO_LOCK = threading.Lock()
+
+
 def _memo(cm: CompiledModel, key, build):
     """A Function built once per model and key (kept in ``cm.memo['camber.studies']``, at most
-    :data:`MEMO_SIZE`, the oldest dropped first)."""
-    store = cm.memo.get("camber.studies")
-    if store is None:
-        store = cm.memo["camber.studies"] = {}
-    if key not in store:
-        while len(store) >= MEMO_SIZE:
-            store.pop(next(iter(store)))
-        store[key] = build()
-    return store[key]
+    :data:`MEMO_SIZE`, the oldest dropped first).  Thread-safe: tasks of one Dask worker run in
+    threads and share the model."""
+    with _MEMO_LOCK:
+        store = cm.memo.setdefault("camber.studies", {})
+        if key not in store:
+            while len(store) >= MEMO_SIZE:
+                store.pop(next(iter(store)))
+            store[key] = build()
+        return store[key]
 
 
 def default_threads() -> int:
@@ -261,7 +265,9 @@ def batch_simulate(cm: CompiledModel, t: np.ndarray, U: np.ndarray, Um: np.ndarr
         else:   # case after case along the columns: (nu x (n+1) b) column-major is ((n+1) b) x nu row-major
             args_u = (np.ascontiguousarray(U[idx].transpose(0, 2, 1).reshape(-1, nu)),
                       np.ascontiguousarray(Um[idx].transpose(0, 2, 1).reshape(-1, nu)))
-        handle = _memo(cm, key + ("buffer", b, min(threads, b), shared), lambda: _buffer(fb))
+        # an evaluation buffer holds its inputs and outputs: one per thread, so concurrent tasks of
+        # a multi-threaded worker never share one
+        handle = _memo(cm, key + ("buffer", b, min(threads, b), shared, threading.get_ident()), lambda: _buffer(fb))
         Xb, Yb = _call(handle, [np.ascontiguousarray(X0[idx]), *args_u, np.ascontiguousarray(P[idx]), hc],
                        [(b * ns, nx), (b * ns, ny)])
         Xout[idx] = Xb.reshape(b, ns, nx).transpose(0, 2, 1)

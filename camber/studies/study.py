@@ -17,6 +17,13 @@ The file (every table but ``[model]`` and ``[parameters]`` optional; SI units, b
     # axle = "front"
     # n = 21
 
+    # [fit]                         # ... or one tyre fit per data file (no [model], [parameters] or
+    # files = ["data/*.csv"]        #     [sampling]; paths and globs relative to this file; fitted
+    # model = "mf61"                #     sets in OUT/fits/<file stem>.tir; metrics "fy0.Fy.rmse" ...)
+    # mode = "fy0"
+    # start = "mf61_example.tir"
+    # coefficients = ["PDY1", "PKY1"]
+
     # [simulation]                  # ... or one plain simulation per case (instead of [maneuver])
     # duration = 1.0                # [s]
     # dt = 0.001                    # [s]
@@ -59,6 +66,7 @@ from typing import Mapping
 
 from camber.symbolic.errors import CamberError, one_of
 
+from .fits import FIT_KEYS, Fits
 from .sampling import MODES
 from .sweep import SweepResult, optional, progress_line, sweep
 from .tasks import Kinematics, Simulation
@@ -71,6 +79,7 @@ TABLES = {
     "maneuver": ("name", "options"),
     "simulation": ("duration", "dt", "inputs", "speed", "method", "output_every", "check"),
     "kinematics": ("geometry", "analysis", "axle", "n", "range"),
+    "fit": FIT_KEYS,
     "parameters": None,        # any parameter name
     "sampling": ("mode", "n", "seed"),
     "metrics": ("names",),
@@ -119,16 +128,23 @@ def load_study(source) -> tuple[dict, str]:
                 if k not in keys:
                     raise one_of("key", k, keys, context=f"{where}: [{table}]", sort=False)
     kinematic = "kinematics" in data
-    for table in (("parameters",) if kinematic else ("model", "parameters")):
+    if "fit" in data:
+        for table in ("model", "parameters", "sampling"):
+            if table in data:
+                raise CamberError(f"{where}: a [fit] study has one case per data file; it takes no [{table}]")
+        if "files" not in data["fit"]:
+            raise CamberError(f"{where}: [fit] files: missing (data files or patterns, e.g. files = [\"data/*.csv\"])")
+        kinematic = True            # no [model] either
+    for table in (() if "fit" in data else ("parameters",) if kinematic else ("model", "parameters")):
         if table not in data:
             raise CamberError(f"{where}: missing table [{table}]")
-    if kinematic and "model" in data:
+    if "kinematics" in data and "model" in data:
         raise CamberError(f"{where}: a [kinematics] study has no [model] (the geometry is in [kinematics] geometry)")
     if not kinematic and "name" not in data["model"]:
         raise CamberError(f"{where}: [model] name: missing (a bundled model, e.g. name = \"quarter_car\")")
-    if sum(t in data for t in ("maneuver", "simulation", "kinematics")) != 1:
-        raise CamberError(f"{where}: give exactly one of [maneuver], [simulation] and [kinematics]")
-    if kinematic and "geometry" not in data["kinematics"]:
+    if sum(t in data for t in ("maneuver", "simulation", "kinematics", "fit")) != 1:
+        raise CamberError(f"{where}: give exactly one of [maneuver], [simulation], [kinematics] and [fit]")
+    if "kinematics" in data and "geometry" not in data["kinematics"]:
         raise CamberError(f"{where}: [kinematics] geometry: missing (a bundled geometry or a geometry file)")
     if "maneuver" in data and "name" not in data["maneuver"]:
         raise CamberError(f"{where}: [maneuver] name: missing (see camber maneuvers)")
@@ -163,6 +179,8 @@ def run_study(source, out_dir, *, scheduler: str | None = None, workers: int | N
     them), then ``summary.csv`` (one row per case: parameters, metrics, error; atomically),
     ``failures.csv`` when a case failed, ``histories.nc`` or ``histories/`` when asked for, and
     after the table is saved the sensitivity plots ``tornado.png`` and ``scatter_matrix.png``.
+    A ``[fit]`` study writes each file's fitted set to ``fits/<file stem>.tir`` as its case
+    finishes, and no sensitivity plots (it has no parameters).
 
     Parameters
     ----------
@@ -198,7 +216,7 @@ def run_study(source, out_dir, *, scheduler: str | None = None, workers: int | N
     check_outputs_free(out, [], force)
     if (out / "summary.csv").exists() and not force:
         raise CamberError(f"{out / 'summary.csv'}: exists (a finished study); use --force to run it again")
-    if "kinematics" in data:
+    if "kinematics" in data or "fit" in data:
         cm = None
     else:
         model = dict(data["model"])
@@ -225,6 +243,18 @@ def run_study(source, out_dir, *, scheduler: str | None = None, workers: int | N
         target = Kinematics(**k)
         _keyed(where, "kinematics", "geometry", target.data)
         options = None
+    elif "fit" in data:
+        f = dict(data["fit"])
+        if isinstance(f["files"], str):
+            f["files"] = [f["files"]]
+        root = None if isinstance(source, Mapping) else Path(source).parent
+        target = Fits(**f, root=root)
+        try:
+            target.check()
+        except CamberError as exc:
+            raise CamberError(f"{where}: [fit] {exc}") from None
+        _keyed(where, "fit", "files", target.paths)
+        options = None
     else:
         s = data["simulation"]
         if "duration" not in s:
@@ -237,8 +267,8 @@ def run_study(source, out_dir, *, scheduler: str | None = None, workers: int | N
     show = None if quiet else progress_line(sys.stderr, f"sweep {Path(where).name}")
     if backend == "dask" and not (scheduler or os.environ.get(SCHEDULER_ENV)):
         _keyed(where, "run", "backend", lambda: optional("distributed", "backend = 'dask'"))
-    result = _keyed(where, "parameters", "", lambda: sweep(
-        cm, target, data["parameters"], mode=sampling.get("mode", "grid"), n=sampling.get("n"),
+    result = _keyed(where, "fit" if "fit" in data else "parameters", "", lambda: sweep(
+        cm, target, data.get("parameters"), mode=sampling.get("mode", "grid"), n=sampling.get("n"),
         seed=sampling.get("seed", 0), metrics=data.get("metrics", {}).get("names"), histories=histories,
         options=options, backend=backend, scheduler=scheduler, workers=workers or run.get("workers"),
         chunk_size=run.get("chunk_size"), out=out, force=force, threads=run.get("threads"),
@@ -246,8 +276,9 @@ def run_study(source, out_dir, *, scheduler: str | None = None, workers: int | N
     # the table first, the plots after it
     result.to_csv(out / "summary.csv", force=True)
     if result.errors:
-        rows = [[f["case"], *[f[n] for n in result.cases.names], f["error"]] for f in result.failed()]
-        write_csv(out / "failures.csv", ["case", *result.cases.names, "error"], rows, force=True)
+        named = [*result.cases.names, *(["file"] if "file" in result.text else [])]
+        rows = [[f["case"], *[f[n] for n in named], f["error"]] for f in result.failed()]
+        write_csv(out / "failures.csv", ["case", *named, "error"], rows, force=True)
     elif (out / "failures.csv").exists():
         (out / "failures.csv").unlink()
     if histories:
@@ -263,7 +294,7 @@ def run_study(source, out_dir, *, scheduler: str | None = None, workers: int | N
         body["stats"] = {k: v for k, v in result.stats.items()}
         body["failed"] = len(result.errors)
         json.dump(body, fh, indent=1)
-    if len(result) > 1 and result.metric_names:
+    if len(result) > 1 and result.metric_names and result.cases.names:     # (a fit study has no parameters)
         save_png(tornado_figure(result), out / "tornado.png", force=True)
         save_png(scatter_matrix_figure(result), out / "scatter_matrix.png", force=True)
     if not quiet:

@@ -24,18 +24,20 @@ import hashlib
 import json
 import math
 import os
+import pickle
 import sys
 import time
 import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Mapping
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
 from camber.symbolic.errors import CamberError, canonical_name, one_of
 
 from .sampling import CaseTable, case_table
+from .fits import Fits, files_key
 from .tasks import ChunkResult, Kinematics, ModelRef, Simulation, run_chunk
 
 __all__ = ["sweep", "SweepResult", "BACKENDS", "SCHEDULER_ENV", "optional"]
@@ -82,6 +84,8 @@ class SweepResult:
         ``workers_seen``.
     histories : dict, optional
         ``{'t': times [s], 'signals': {name: n_cases x n_samples}, 'units': {...}}`` when asked for.
+    text : dict
+        ``{column: object array of text per case}`` (a fit study's ``file`` and stage statuses).
     """
 
     cases: CaseTable
@@ -90,6 +94,7 @@ class SweepResult:
     errors: dict = field(default_factory=dict)
     stats: dict = field(default_factory=dict)
     histories: dict | None = None
+    text: dict = field(default_factory=dict)
 
     def __len__(self) -> int:
         return len(self.cases)
@@ -99,10 +104,14 @@ class SweepResult:
         return list(self.metrics)
 
     def columns(self) -> dict:
-        """``{column: array}``: ``case``, the parameters, the metrics and ``error`` (text, '' if none)."""
+        """``{column: array}``: ``case``, the parameters, ``file`` (a fit study), the metrics, the other
+        text columns and ``error`` (text, '' if none)."""
         out = {"case": np.arange(len(self.cases))}
         out.update({n: self.cases.values[:, k] for k, n in enumerate(self.cases.names)})
+        if "file" in self.text:
+            out["file"] = self.text["file"]
         out.update(self.metrics)
+        out.update({n: v for n, v in self.text.items() if n != "file"})
         out["error"] = np.array([self.errors.get(i, "") for i in range(len(self.cases))], dtype=object)
         return out
 
@@ -124,8 +133,10 @@ class SweepResult:
         return self.to_frame()
 
     def failed(self) -> list[dict]:
-        """``[{'case': i, **parameters, 'error': text}]`` of every failed case."""
-        return [dict(case=i, **self.cases.case(i), error=e) for i, e in sorted(self.errors.items())]
+        """``[{'case': i, **parameters, 'error': text}]`` of every failed case (and its ``file`` in a fit study)."""
+        extra = {"file": self.text["file"]} if "file" in self.text else {}
+        return [dict(case=i, **self.cases.case(i), **{k: v[i] for k, v in extra.items()}, error=e)
+                for i, e in sorted(self.errors.items())]
 
     def to_csv(self, path, force: bool = False) -> Path:
         """Write :meth:`columns` as CSV (bare SI names; atomically)."""
@@ -187,7 +198,8 @@ def _write_chunk(out: Path, k: int, fingerprint: str, res: ChunkResult) -> None:
 
     body = {"study": fingerprint, "chunk": k, "indices": res.indices.tolist(),
             "metrics": {n: [None if not np.isfinite(v) else float(v) for v in col] for n, col in res.metrics.items()},
-            "units": res.units, "errors": {str(i): e for i, e in res.errors.items()}, "stats": jsonable(res.stats)}
+            "units": res.units, "errors": {str(i): e for i, e in res.errors.items()}, "stats": jsonable(res.stats),
+            "text": {n: [str(v) for v in col] for n, col in res.text.items()}}
     path = _chunk_path(out, k)
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_write(path, force=True) as fh:
@@ -218,7 +230,8 @@ def _read_chunk(out: Path, k: int, fingerprint: str, histories: bool) -> ChunkRe
             hist = {"t": z["t"], "signals": {n[2:]: z[n] for n in z.files if n.startswith("s_")}, "units": {}}
     metrics = {n: np.array([np.nan if v is None else v for v in col], float) for n, col in body["metrics"].items()}
     return ChunkResult(np.asarray(body["indices"], int), metrics, body.get("units", {}),
-                       {int(i): e for i, e in body.get("errors", {}).items()}, hist, dict(body.get("stats", {})))
+                       {int(i): e for i, e in body.get("errors", {}).items()}, hist, dict(body.get("stats", {})),
+                       {n: list(col) for n, col in body.get("text", {}).items()})
 
 
 def _prepare_out(out: Path, fingerprint: str, force: bool, about: dict) -> None:
@@ -312,7 +325,7 @@ def _run(kind: str, spec: dict, chunks: list, backend: str, scheduler, workers, 
                 text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
                 idx = dict(chunks)[k][0]
                 res = ChunkResult(np.asarray(idx, int), {}, {}, {int(i): f"task failed: {text}" for i in idx}, None,
-                                  {"mapped": 0, "looped": 0, "seconds": 0.0})
+                                  {"mapped": 0, "looped": 0, "seconds": 0.0, "task_failed": True})
             on_result(k, res)
         return {"workers": n_workers}
     finally:
@@ -322,6 +335,27 @@ def _run(kind: str, spec: dict, chunks: list, backend: str, scheduler, workers, 
             owned.close()
 
 
+def _token(value) -> str:
+    """What identifies a value in a study's fingerprint: its content (numbers, arrays, and objects
+    by their pickled bytes, else by a repr that describes them, as camber's road signals' do), so a
+    study rerun with other inputs never resumes from the old chunks.  A value with neither (a bare
+    lambda) gets a token unique to this run: such a study never resumes (it starts again, with
+    ``force``)."""
+    if value is None or isinstance(value, (str, bool, int, float)):
+        return repr(value)
+    if isinstance(value, np.ndarray):
+        return "array:" + hashlib.sha256(np.ascontiguousarray(value, dtype=float).tobytes()).hexdigest()[:16] + \
+            repr(value.shape)
+    try:
+        return "pickle:" + hashlib.sha256(pickle.dumps(value, protocol=4)).hexdigest()[:16]
+    except Exception:                      # noqa: BLE001 - unpicklable (lambda, closure)
+        pass
+    text = repr(value)
+    if " at 0x" not in text:               # camber's road signals describe themselves completely
+        return "repr:" + text
+    return "unique:" + uuid.uuid4().hex    # nothing identifies it: never resumed
+
+
 def _describe(kind: str, spec: dict) -> str:
     """Text that identifies the study's task (for the fingerprint)."""
     if kind == "maneuver":
@@ -329,14 +363,17 @@ def _describe(kind: str, spec: dict) -> str:
     elif kind == "kinematics":
         job = spec["kinematics"]
         what = repr((job.analysis, job.axle, job.n, job.range))
+    elif kind == "fits":
+        what = spec["fits"].describe()
     else:
         sim = spec["simulation"]
         inputs = sim.inputs if isinstance(sim.inputs, (str, type(None))) else \
-            repr(sorted(sim.inputs)) if isinstance(sim.inputs, Mapping) else getattr(sim.inputs, "__name__", "f")
-        what = repr((sim.duration, sim.dt, inputs, repr(sim.x0), sim.method, sim.output_every, sim.speed, sim.check))
+            [(k, _token(v)) for k, v in sorted(sim.inputs.items())] if isinstance(sim.inputs, Mapping) \
+            else _token(sim.inputs)
+        what = repr((sim.duration, sim.dt, inputs, _token(sim.x0), sim.method, sim.output_every, sim.speed, sim.check))
     metrics = spec.get("metrics")
-    mtext = repr(sorted(metrics) if isinstance(metrics, Mapping) else
-                 [m if isinstance(m, str) else getattr(m, "__name__", "f") for m in (metrics or [])]) \
+    mtext = repr(sorted((k, _token(v)) for k, v in metrics.items()) if isinstance(metrics, Mapping) else
+                 [m if isinstance(m, str) else _token(m) for m in (metrics or [])]) \
         if metrics is not None else "default"
     return "|".join([what, mtext, repr(spec.get("base_params")), str(spec.get("histories", False))])
 
@@ -352,12 +389,15 @@ def sweep(cm, maneuver=None, parameters=None, *, mode: str = "grid", n: int | No
     ----------
     cm : CompiledModel, str or None
         The compiled model (a bundled model's name is compiled with :func:`camber.compiled`);
-        None for a :class:`~camber.studies.tasks.Kinematics` study.
+        None for a :class:`~camber.studies.tasks.Kinematics` or :class:`~camber.studies.fits.Fits` study.
     maneuver : str, Maneuver, Simulation or Kinematics
         A manoeuvre by name (``'bump'``, ``'iso4138'`` ...; its ``options``), a manoeuvre object
         (``camber.maneuver(name, **options)``), a :class:`~camber.studies.tasks.Simulation`, or a
         :class:`~camber.studies.tasks.Kinematics` analysis (the parameters are then hardpoint
-        coordinates ``'front.upper_outer.z'`` [m]; metrics ``'design:camber_FL'``, ``'range:toe_FL'``).
+        coordinates ``'front.upper_outer.z'`` [m]; metrics ``'design:camber_FL'``, ``'range:toe_FL'``),
+        or :class:`~camber.studies.fits.Fits` (one tyre fit per data file, no ``parameters``;
+        metrics ``'fy0.Fy.rmse'``, ``'fy0.iterations'``, chosen coefficients; with ``out`` the
+        fitted sets go to ``out/fits/<file stem>.tir``; see :mod:`camber.studies.fits`).
     parameters : dict or CaseTable
         ``{parameter name: values or distribution}`` (see :mod:`camber.studies.sampling`; SI
         units, the model's parameter names), or a ready case table.
@@ -405,6 +445,9 @@ def sweep(cm, maneuver=None, parameters=None, *, mode: str = "grid", n: int | No
     from camber.codegen.compiled import CompiledModel
     from camber.maneuvers.base import Maneuver
 
+    if isinstance(maneuver, Fits):
+        return _sweep_fits(maneuver, parameters, metrics, histories, backend, scheduler, workers, chunk_size, out,
+                          force, threads, retries, progress)
     if isinstance(maneuver, Kinematics):
         return _sweep_kinematics(maneuver, parameters, mode, n, seed, metrics, histories, backend, scheduler,
                                  workers, chunk_size, out, force, retries, progress)
@@ -495,8 +538,8 @@ def _execute(kind: str, spec: dict, cases: CaseTable, model_key: str, backend: s
 
     def on_result(k: int, res: ChunkResult) -> None:
         results[k] = res
-        if outdir is not None:
-            _write_chunk(outdir, k, fp, res)
+        if outdir is not None and not res.stats.get("task_failed"):
+            _write_chunk(outdir, k, fp, res)        # a chunk whose task failed is run again on resume
         counts["done"] += len(res.indices)
         counts["failed"] += len(res.errors)
         if progress is not None:
@@ -518,6 +561,7 @@ def _assemble(cases: CaseTable, results: dict, n_chunks: int, n_run: int, skippe
     stats = {"chunks": n_chunks, "chunks_run": n_run, "chunks_skipped": skipped, "mapped": 0, "looped": 0,
              "seconds": seconds, "task_seconds": 0.0, "backend": backend, **info}
     hist = None
+    text: dict = {}
     for k in sorted(results):
         r = results[k]
         for name, col in r.metrics.items():
@@ -525,6 +569,8 @@ def _assemble(cases: CaseTable, results: dict, n_chunks: int, n_run: int, skippe
         for name, u in r.units.items():
             units.setdefault(name, u)
         errors.update(r.errors)
+        for name, col in (r.text or {}).items():
+            text.setdefault(name, np.full(N, "", dtype=object))[r.indices] = np.asarray(list(col), dtype=object)
         for key in ("mapped", "looped"):
             stats[key] += int(r.stats.get(key, 0))
         stats["task_seconds"] += float(r.stats.get("seconds", 0.0))
@@ -543,7 +589,7 @@ def _assemble(cases: CaseTable, results: dict, n_chunks: int, n_run: int, skippe
             col[i] = np.nan
     if "chunk_workers" in stats:
         stats["workers_seen"] = sorted(set(stats["chunk_workers"].values()))
-    return SweepResult(cases, metrics, units, dict(sorted(errors.items())), stats, hist)
+    return SweepResult(cases, metrics, units, dict(sorted(errors.items())), stats, hist, text)
 
 
 def progress_line(stream=None, label: str = "sweep") -> Callable[[int, int, int, float], None]:
@@ -559,3 +605,52 @@ def progress_line(stream=None, label: str = "sweep") -> Callable[[int, int, int,
         stream.flush()
 
     return show
+
+
+def _sweep_fits(job: Fits, parameters: Any = None, metrics: Sequence[str] | None = None, histories: bool = False,
+               backend: str = "local", scheduler: Any = None, workers: int | None = None,
+               chunk_size: int | None = None, out: str | os.PathLike | None = None, force: bool = False,
+               threads: int | None = None, retries: int = 2, progress: Any = None) -> Any:
+    """:func:`camber.sweep` of a :class:`Fits` job: one case per data file.
+
+    Parameters
+    ----------
+    job : Fits
+    parameters : None
+        A fit study has no swept parameters (its cases are the files).
+    metrics : list of str, optional
+        Metrics to keep (default all; see the module docstring).
+    histories : bool
+        Must be False (a fit has no time histories).
+    backend, scheduler, workers, chunk_size, retries, progress
+        As :func:`camber.sweep`; on Dask the tasks receive the file paths (the workers read the files).
+    out : str or Path, optional
+        Output directory: per-chunk results (resume) and ``fits/<file stem>.tir`` per case.
+    force : bool
+    threads : int, optional
+        Files fitted at a time within a task (default 1).
+
+    Returns
+    -------
+    SweepResult
+        ``cases`` has no parameter columns; ``text['file']`` names each case's file.
+    """
+    if not isinstance(job, Fits):
+        raise CamberError(f"sweep: expected a Fits job, got {job!r}")
+    if parameters is not None:
+        raise CamberError("sweep: a Fits study has one case per data file; give no parameters")
+    if histories:
+        raise CamberError("sweep: a Fits study has no time histories; run it with histories=False")
+    if metrics is not None and (isinstance(metrics, (str, Mapping)) or not all(isinstance(m, str) for m in metrics)):
+        raise CamberError(f"sweep: the metrics of a Fits study are a list of names, got {metrics!r}")
+    backend = canonical_name(backend, BACKENDS) if isinstance(backend, str) else backend
+    if backend not in BACKENDS:
+        raise one_of("sweep backend", str(backend), BACKENDS, sort=False)
+    job.check()
+    paths = job.paths()
+    cases = CaseTable([], np.zeros((len(paths), 0)), "files", None)
+    spec = {"fits": job, "files": [str(p) for p in paths], "metrics": list(metrics) if metrics is not None else None,
+            "histories": False, "model": None, "threads": threads,
+            "fits_dir": str(Path(out).resolve() / "fits") if out is not None else None}
+    return _execute("fits", spec, cases, files_key(paths, job), backend, scheduler, workers, chunk_size, out, force,
+                    retries, progress, False, {"files": [str(p) for p in paths], "model": job.model})

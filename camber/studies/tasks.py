@@ -10,6 +10,9 @@ Kinds (:data:`KINDS`):
 * ``'kinematics'``: one kinematic analysis (:class:`Kinematics`: parallel or opposite travel, steer)
   per case of a geometry whose hardpoint coordinates are the swept parameters; metrics
   ``'design:camber_FL'`` (at the design position) or ``'range:toe_FL'`` (any statistic of the curve).
+* ``'fits'``: one tyre fit per data file (:class:`~camber.studies.fits.Fits`, run by
+  :func:`~camber.studies.fits.run_fits`): RMSE per stage and channel, iterations, status, time and
+  chosen coefficients; the fitted set written per file when the study has an output directory.
 * ``'maneuver'``: a named manoeuvre (``camber.maneuver(name, **options)``) per case, its metrics
   (``ManeuverResult.metrics``, scalars; nested dicts flattened as ``outer.inner``).  Record and
   replay: each case's run is started once to capture its first ``simulate`` call (time grid,
@@ -41,8 +44,10 @@ from camber.codegen.compiled import CompiledModel
 from camber.symbolic.errors import CamberError, canonical_name, one_of
 
 from .batch import batch_equilibrium, batch_simulate, fits_mapped, input_grids
+from .fits import Fits, run_fits
 
-__all__ = ["KINDS", "STATISTICS", "ANALYSES", "ModelRef", "Simulation", "Kinematics", "ChunkResult", "run_chunk",
+__all__ = ["KINDS", "STATISTICS", "ANALYSES", "ModelRef", "Simulation", "Kinematics", "Fits", "ChunkResult",
+           "run_chunk",
            "signal_metric", "default_metrics"]
 
 #: what a statistic of a signal means (``'stat:signal'`` metrics), over the whole record
@@ -223,6 +228,8 @@ class ChunkResult:
         ``{'t': times, 'signals': {name: n_cases x n_samples}}`` when asked for.
     stats : dict
         ``mapped`` / ``looped`` simulations, ``seconds`` spent in the task.
+    text : dict
+        ``{column: [text per case]}``: text columns (a fit study's ``file`` and stage statuses).
     """
 
     indices: np.ndarray
@@ -231,6 +238,7 @@ class ChunkResult:
     errors: dict = field(default_factory=dict)
     histories: dict | None = None
     stats: dict = field(default_factory=dict)
+    text: dict = field(default_factory=dict)
 
 
 def _units(cm: CompiledModel, metric: str) -> str:
@@ -252,13 +260,24 @@ def _named_metrics(metrics) -> list:
     return [m for m in (metrics or []) if isinstance(m, str)]
 
 
+class _InputsFailed(str):
+    """A case whose ``inputs(cm, p)`` raised: its one-line error (the case runs on zero inputs and
+    is then reported as failed)."""
+
+
 def _case_inputs(cm: CompiledModel, sim: Simulation, P: np.ndarray, t: np.ndarray):
     """The inputs of every case: one dict shared by all, or a list of dicts (one per case)."""
     spec = sim.inputs
     if spec is None or isinstance(spec, Mapping):
         return dict(spec or {})
     if callable(spec):
-        return [spec(cm, P[i]) for i in range(P.shape[0])]
+        out = []
+        for i in range(P.shape[0]):
+            try:
+                out.append(spec(cm, P[i]))
+            except Exception as exc:        # noqa: BLE001 - this case's inputs fail: that case fails
+                out.append(_InputsFailed(f"inputs: {_message(exc)}"))
+        return out
     if isinstance(spec, str):
         from camber.maneuvers.open_loop import MANEUVERS, canonical_maneuver, maneuver_inputs
 
@@ -313,6 +332,12 @@ def _run_simulation(cm: CompiledModel, spec: dict, P: np.ndarray) -> tuple[dict,
     funcs = _callable_metrics(metrics)
     inputs = _case_inputs(cm, sim, P, t)
     errors: dict = {}
+    if isinstance(inputs, list):
+        for i, given in enumerate(inputs):
+            if isinstance(given, _InputsFailed):
+                inputs[i] = {}
+                errors[i] = str(given)
+    failed_inputs = dict(errors)
     stats = {"mapped": 0, "looped": 0}
     out = {lab: np.full(N, np.nan) for lab in labels}
     out.update({k: np.full(N, np.nan) for k in funcs})
@@ -364,15 +389,19 @@ def _run_simulation(cm: CompiledModel, spec: dict, P: np.ndarray) -> tuple[dict,
             try:
                 res = simulate(cm, t, inputs if isinstance(inputs, dict) else inputs[i], x0=sim.x0, params=P[i],
                                method=method, substeps=stride, check=sim.check)
-            except CamberError as exc:
-                errors[i] = str(exc)
+            except Exception as exc:        # noqa: BLE001 - one case's failure is that case's, not the study's
+                errors[i] = _message(exc)
                 continue
             stats["looped"] += 1
             record(i, res.data)
             _apply_callables(funcs, res, out, i, errors)
+    errors.update(failed_inputs)            # the zero-input runs of those cases are not results
     for i in errors:
         for k in out:
             out[k][i] = np.nan
+        if hist is not None:
+            for n in names:
+                hist[n][i] = np.nan
     units = {lab: _units(cm, lab) for lab in labels}
     histories = {"t": t, "signals": hist, "units": {n: cm.units.get(n, "") for n in names}} if keep else None
     return out, units, histories, errors, stats
@@ -523,8 +552,8 @@ def _run_maneuver(cm: CompiledModel, spec: dict, P: np.ndarray):
                 p = cm.parameter_vector(c["params"])
                 u, um = input_grids(cm, c["inputs"], t, stride)
                 x0 = _initial_state(cm, c["x0"], u[:, 0], p)
-            except CamberError as exc:
-                mapped[i] = exc
+            except Exception as exc:        # noqa: BLE001 - this case's inputs: the case fails, not the study
+                mapped[i] = exc if isinstance(exc, CamberError) else CamberError(_message(exc))
                 continue
             U.append(u), Um.append(um), X0.append(x0), Pg.append(p), ok.append(i)
         if not ok:
@@ -694,8 +723,8 @@ def _run_kinematics(cm, spec: dict, P) -> tuple:
                 curves = kin.opposite_travel(s, job.axle, job.range, job.n)
             else:
                 curves = kin.steer_sweep(s, job.axle, job.range, job.n)
-        except CamberError as exc:
-            errors[i] = str(exc)
+        except Exception as exc:            # noqa: BLE001 - this variation fails, not the study
+            errors[i] = _message(exc)
             continue
         cols = curves.columns
         wanted = _named_metrics(metrics) if metrics is not None else \
@@ -730,7 +759,7 @@ def _run_kinematics(cm, spec: dict, P) -> tuple:
 
 #: kind -> runner(cm, spec, P) -> (metrics, units, histories, errors, stats)
 KINDS: dict[str, Callable] = {"simulation": _run_simulation, "maneuver": _run_maneuver,
-                              "kinematics": _run_kinematics}
+                              "kinematics": _run_kinematics, "fits": run_fits}
 
 
 def run_chunk(kind: str, spec: dict, cases: tuple) -> ChunkResult:
@@ -738,11 +767,13 @@ def run_chunk(kind: str, spec: dict, cases: tuple) -> ChunkResult:
 
     Parameters
     ----------
-    kind : {'simulation', 'maneuver'}
+    kind : {'simulation', 'maneuver', 'kinematics', 'fits'}
         See :data:`KINDS` and the module docstring.
     spec : dict
         ``model`` (:class:`ModelRef`), ``simulation`` (:class:`Simulation`) or ``maneuver``
-        (``(name, options)``), ``metrics`` (None: the defaults), ``histories`` (bool), ``native``,
+        (``(name, options)``), or ``kinematics`` (:class:`Kinematics`), or ``fits``
+        (:class:`~camber.studies.fits.Fits`) with ``files`` (absolute paths, one per case number)
+        and ``fits_dir``; ``metrics`` (None: the defaults), ``histories`` (bool), ``native``,
         ``threads``.
     cases : (indices, names, values)
         Case numbers, the swept parameter names and their values (n_cases x n_names, SI).
@@ -757,9 +788,9 @@ def run_chunk(kind: str, spec: dict, cases: tuple) -> ChunkResult:
     start = time.perf_counter()
     indices, names, values = cases
     values = np.atleast_2d(np.asarray(values, float))
-    if kind == "kinematics":
+    if kind in ("kinematics", "fits"):
         cm, P = None, None
-        spec = dict(spec, _names=list(names), _values=values)
+        spec = dict(spec, _names=list(names), _values=values, _indices=np.asarray(indices, int))
     else:
         cm = spec["model"].get()
         P = np.tile(cm.parameter_vector(spec.get("base_params")), (values.shape[0], 1))
@@ -768,4 +799,5 @@ def run_chunk(kind: str, spec: dict, cases: tuple) -> ChunkResult:
     metrics, units, histories, errors, stats = KINDS[kind](cm, spec, P)
     stats["seconds"] = time.perf_counter() - start
     idx = np.asarray(indices, int)
-    return ChunkResult(idx, metrics, units, {int(idx[i]): e for i, e in errors.items()}, histories, stats)
+    text = stats.pop("text", None) or {}
+    return ChunkResult(idx, metrics, units, {int(idx[i]): e for i, e in errors.items()}, histories, stats, text)

@@ -352,3 +352,100 @@ def test_kinematics_study_file(tmp_path):
     bad = dict(study, parameters={"front.tie_rod.z": [0.26]})
     with pytest.raises(CamberError, match="unknown hardpoint of the front axle 'tie_rod'"):
         run_study(bad, tmp_path / "k2", quiet=True)
+
+
+def test_concurrent_chunks_of_one_worker_do_not_share_buffers():
+    """Tasks of a multi-threaded Dask worker share the model: chunks run at the same time in two
+    threads give exactly what each gives alone (an evaluation buffer per thread)."""
+    import threading
+
+    import camber
+    from camber.studies import Simulation
+    from camber.studies.tasks import ModelRef, run_chunk
+
+    cm, _ = camber.compiled("quarter_car")
+    sim = Simulation(duration=0.5, dt=1e-3, inputs={"z_r": camber.road.bump().at_speed(10.0)})
+    spec = dict(simulation=sim, model=ModelRef(cm), metrics=["rms:body_acceleration"], histories=False,
+                native=False, threads=1, base_params=cm.parameter_vector(None).tolist())
+    ks = {0: np.linspace(15e3, 20e3, 40), 1: np.linspace(35e3, 40e3, 40)}
+
+    def chunk(j):
+        return run_chunk("simulation", spec, (np.arange(40), ["k_s"], ks[j][:, None])).metrics["rms:body_acceleration"]
+
+    alone = {j: chunk(j) for j in ks}
+    for _ in range(5):
+        out = {}
+        threads = [threading.Thread(target=lambda j=j: out.setdefault(j, chunk(j))) for j in ks]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        for j in ks:
+            np.testing.assert_array_equal(out[j], alone[j])
+
+
+def test_resume_never_reuses_chunks_of_other_inputs_and_a_failing_input_fails_its_case(tmp_path):
+    """The study's fingerprint holds the inputs' values, not their names: the same study with
+    another road into the same directory is refused (it would have resumed the old metrics); the
+    same road resumes. A per-case inputs function that raises fails that case only."""
+    import camber
+    from camber.studies import Simulation, sweep
+    from camber.symbolic.errors import CamberError
+
+    cm, _ = camber.compiled("quarter_car")
+    out = tmp_path / "study"
+
+    def study(height, **kw):
+        road = camber.road.bump(height=height).at_speed(10.0)
+        return sweep(cm, Simulation(duration=0.6, dt=1e-3, inputs={"z_r": road}), {"k_s": [2e4, 3e4]},
+                     metrics=["rms:body_acceleration"], out=out, chunk_size=1, **kw)
+
+    first = study(0.05)
+    again = study(0.05)
+    assert again.stats["chunks_skipped"] == 2 and again.stats["chunks_run"] == 0
+    np.testing.assert_array_equal(again.metrics["rms:body_acceleration"], first.metrics["rms:body_acceleration"])
+    with pytest.raises(CamberError, match="holds a different study"):
+        study(0.08)
+    other = study(0.08, force=True)
+    assert other.stats["chunks_run"] == 2
+    assert np.all(other.metrics["rms:body_acceleration"] > 1.2 * first.metrics["rms:body_acceleration"])
+
+    def inputs(model, p):
+        if p[model.parameter_names.index("k_s")] > 25e3:
+            raise ValueError("no road for this spring")
+        return {"z_r": 0.01}
+
+    res = sweep(cm, Simulation(duration=0.2, dt=1e-3, inputs=inputs), {"k_s": [2e4, 3e4]},
+                metrics=["rms:body_acceleration"])
+    assert res.errors == {1: "inputs: ValueError: no road for this spring"}
+    assert np.isfinite(res.metrics["rms:body_acceleration"][0]) and np.isnan(res.metrics["rms:body_acceleration"][1])
+
+
+def test_a_chunk_whose_task_failed_is_not_stored_so_a_resume_reruns_it(tmp_path, monkeypatch):
+    """When a Dask task fails as a whole (after its retries) its cases are reported failed, but the
+    chunk is not written: the next run into the directory runs it again."""
+    import importlib
+
+    import camber
+    from camber.studies import Simulation, sweep
+    from camber.studies.tasks import ChunkResult
+
+    sw = importlib.import_module("camber.studies.sweep")      # the module (the package exports the function)
+
+    cm, _ = camber.compiled("quarter_car")
+    original = sw._run
+
+    def flaky(kind, spec, chunks, backend, scheduler, workers, on_result, retries):
+        k, cases = chunks[0]
+        idx = np.asarray(cases[0], int)
+        on_result(k, ChunkResult(idx, {}, {}, {int(i): "task failed: worker lost" for i in idx}, None,
+                                 {"mapped": 0, "looped": 0, "seconds": 0.0, "task_failed": True}))
+        return original(kind, spec, chunks[1:], backend, scheduler, workers, on_result, retries)
+
+    sim = Simulation(duration=0.2, dt=1e-3, inputs={"z_r": 0.01})
+    monkeypatch.setattr(sw, "_run", flaky)
+    first = sweep(cm, sim, {"k_s": [2e4, 3e4]}, metrics=["rms:z_s"], out=tmp_path / "s", chunk_size=1)
+    assert sorted(first.errors) == [0]
+    monkeypatch.setattr(sw, "_run", original)
+    second = sweep(cm, sim, {"k_s": [2e4, 3e4]}, metrics=["rms:z_s"], out=tmp_path / "s", chunk_size=1)
+    assert second.stats["chunks_run"] == 1 and second.stats["chunks_skipped"] == 1 and not second.errors
