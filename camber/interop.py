@@ -5,7 +5,7 @@ optional (``pip install 'camber[pandas]'``, ``pip install 'camber[control]'``); 
 on first use, and a missing one is a one-line :class:`~camber.symbolic.errors.CamberError` naming
 the package and the extra.  What uses them:
 
-* **python-control**: ``Model.state_space(x, inputs, params, outputs)`` and
+* **python-control**: ``Model.state_space(x='equilibrium', inputs, params, outputs)`` and
   ``CompiledModel.state_space(x='equilibrium', u, p, outputs)`` return a ``control.StateSpace``
   with named states, inputs and outputs (A, B as ``linearize``; C, D of the model's outputs from
   ``output_matrices``, accelerations included).

@@ -237,8 +237,10 @@ class CompiledModel:
         Parameters
         ----------
         x : array_like or 'equilibrium'
-            Operating-point states (SI); default the static equilibrium under ``u``
-            (:meth:`static_equilibrium`).
+            Operating-point states (SI); default ``'equilibrium'``: the static equilibrium under
+            ``u`` (:meth:`static_equilibrium`), as :meth:`camber.symbolic.model.Model.state_space`
+            does, so the same call gives the same system on both (a tyre with a unilateral contact
+            is only stiff there).
         u : array_like, optional
             Operating-point inputs (SI), default zeros.
         p : dict or array_like, optional

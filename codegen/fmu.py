@@ -161,15 +161,16 @@ def unit_exponents(unit: str, where: str = "unit") -> dict[str, int]:
     Raises
     ------
     CamberError
-        For a unit camber cannot parse, or one that is not SI (factor other than 1: an FMU's
-        values are in the declared unit, and camber's are SI).
+        One line naming ``where``: for a unit camber cannot parse (unknown, such as
+        ``'furlong'``, or malformed, such as ``'N//m'``), a unit that is not a string, or one that
+        is not SI (factor other than 1: an FMU's values are in the declared unit, and camber's
+        are SI).
     """
-    from camber.symbolic.units import _parse   # the unit table's parser: (factor to SI, exponents)
+    # the unit table's checked parser: (factor to SI, exponents); its internal _UnitError (an unknown
+    # or unreadable unit) and a non-string unit come back as one-line CamberErrors naming ``where``
+    from camber.symbolic.units import _checked_parse
 
-    try:
-        factor, dims = _parse(unit)
-    except CamberError as exc:
-        raise CamberError(f"{where}: {exc}") from None
+    factor, dims = _checked_parse(unit, where)
     if not np.isclose(factor, 1.0, rtol=1e-12, atol=0.0):
         raise CamberError(f"{where}: unit {unit!r} is not SI (factor {factor:g}); camber's FMU declares SI units")
     return {b: int(e) for b, e in zip(_BASE, dims) if e}
@@ -382,8 +383,15 @@ def export_fmu(cm: CompiledModel, out_dir: str | Path, *, name: str | None = Non
     their derivatives ``der(<state>)``; inputs ``input``/``continuous`` (start 0); parameters
     ``parameter``/``tunable`` (start = the model's defaults, SI); outputs ``output``/``continuous``.
     Each declares its SI unit (defined in ``<UnitDefinitions>`` over kg, m, s, rad) and a
-    description.  Inputs held between the importer's samples are the importer's choice (fmpy
-    interpolates linearly, as :func:`camber.simulate` does with sampled inputs).
+    description.  The FMU has no event indicators and no input derivatives: what an input does
+    between the importer's communication points is the importer's choice.  fmpy 0.3.32
+    (``simulate_fmu``, model exchange) sets each continuous input only at its communication points
+    (every ``output_interval`` and the time of each step in its input table), to the table's
+    linear interpolation at that time, and holds it while CVode integrates to the next one (its
+    CVode right-hand side sets time and states, never the inputs); as CVode may step past the
+    point before the new value is set, the switch happens at CVode's internal time.  So a
+    piecewise-constant input with its steps in the table is exact, and a ramp is a staircase, not
+    the linear interpolation :func:`camber.simulate` applies to sampled inputs.
     """
     name = name or cm.name
     if not name.isidentifier() or not name.isascii():

@@ -617,7 +617,7 @@ class Model:
     def _signal_names(self, outputs) -> list[str]:
         return signal_names(outputs, self.output_names, self.state_names, self.name)
 
-    def state_space(self, x=None, inputs=None, params=None, outputs: Sequence[str] | None = None):
+    def state_space(self, x="equilibrium", inputs=None, params=None, outputs: Sequence[str] | None = None):
         """The linearisation as a ``control.StateSpace`` with named states, inputs and outputs.
 
         x' = A x + B w, y = C x + D w in deviations from the operating point, with A, B from
@@ -627,10 +627,13 @@ class Model:
 
         Parameters
         ----------
-        x : array_like or 'equilibrium', optional
-            Operating-point states (SI); default zeros, as :meth:`linearize`.  ``'equilibrium'`` is
-            :meth:`static_equilibrium` under ``inputs`` (a tyre with a unilateral contact is only
-            stiff there: the quarter car at zero states has its tyre just touching, and slack).
+        x : array_like or 'equilibrium'
+            Operating-point states (SI); default ``'equilibrium'``: :meth:`static_equilibrium`
+            under ``inputs``, as :meth:`camber.codegen.compiled.CompiledModel.state_space` does, so
+            the same call gives the same system on both.  (:meth:`linearize` and
+            :meth:`output_matrices` default to zero states instead; a tyre with a unilateral
+            contact is only stiff at the equilibrium: the quarter car at zero states has its tyre
+            just touching, and slack.)
         inputs : array_like, optional
             Operating-point inputs (SI), default zeros.
         params : array_like, optional
@@ -653,6 +656,9 @@ class Model:
             if x != "equilibrium":
                 raise CamberError(f"model '{self.name}': x must be a state vector or 'equilibrium', got {x!r}")
             x = self.static_equilibrium(inputs, params)
+        elif x is None:
+            raise CamberError(f"model '{self.name}': x must be a state vector or 'equilibrium' (the default), "
+                              "got None")
         names = self._signal_names(outputs)
         A, B = self.linearize(x, inputs, params)
         C, D = self.output_matrices(x, inputs, params, names)

@@ -107,8 +107,12 @@ def _read_dat(path: Path) -> tuple[list[str], list[str], np.ndarray, np.ndarray,
                           "not an FSAE TTC .dat file")
     names = _split(lines[head])
     if head + 1 >= len(lines):
-        raise CamberError(f"{path}:{head + 2}: no units row after the channel names")
+        raise CamberError(f"{path}:{head + 1}: no units row after the channel names (expected units such as "
+                          "s kph deg N ...)")
     units = _split(lines[head + 1])
+    if units and all(_is_float(u) for u in units):   # a data row where the units belong: never read it as units
+        raise CamberError(f"{path}:{head + 1}: no units row after the channel names (expected units such as "
+                          "s kph deg N ...)")
     if len(units) != len(names):
         raise CamberError(f"{path}:{head + 2}: units row has {len(units)} entries, the channel row "
                           f"(line {head + 1}) has {len(names)}")
@@ -211,7 +215,8 @@ def read_ttc(path: str | Path, *, channels: Iterable[str] | None = None, slip: s
     ------
     CamberError
         One line naming the file (and line and channel): unreadable file, no channel-name row,
-        a units row or data row of the wrong length, a non-number, a missing FZ, SA or slip
+        no units row (the row after the names holds only numbers: a file without its units row
+        is refused rather than guessed), a units row or data row of the wrong length, a non-number, a missing FZ, SA or slip
         channel, a unit unknown or of the wrong kind, a requested channel missing, scipy missing
         for ``.mat``.
     """

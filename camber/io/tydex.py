@@ -257,6 +257,15 @@ def parse_tydex(path: str | Path) -> TydexFile:
     return out
 
 
+def _side_note(path: Path, entry: TydexEntry) -> str:
+    """The note :func:`read_tydex` keeps for TYRESIDE (the rig side the tyre was mounted on)."""
+    side = str(entry.value).strip().upper()
+    if side in ("LEFT", "RIGHT"):
+        return (f"{path}:{entry.line}: TYRESIDE = '{side}': measured mounted on the {side.lower()}; the data are "
+                f"kept as measured (ISO-W, not mirrored), so a .tir fitted from them should state TYRESIDE = '{side}'")
+    return f"{path}:{entry.line}: TYRESIDE = '{side}' (no side stated: the data are kept as measured, ISO-W)"
+
+
 def _gamma_column(tdx: TydexFile, n: int) -> np.ndarray | None:
     from camber.io.tyre_checks import source_unit_factor
 
@@ -281,8 +290,16 @@ def read_tydex(path: str | Path, *, channels: Iterable[str] | None = None) -> Ty
     C-axis forces (``FY``, ``FZ``, used only without ``FYW``, ``FZW``) are rotated into W axes by
     the inclination gamma: ``Fy_W = Fy_C cos(gamma) - Fz_C sin(gamma)``, ``Fz_W = Fy_C sin(gamma) +
     Fz_C cos(gamma)`` (the C axes are the W axes turned by gamma about x).  Other channels
-    (``MEASNUMB``, ``RUNTIME``, ``WHROTSPD`` ...) are listed in ``notes`` as ignored.  The range
-    checks of :func:`camber.io.tyre_data.read_tyre_data` apply.
+    (``MEASNUMB``, ``RUNTIME``, ``WHROTSPD`` ...) are listed in ``notes`` as ignored, and so are
+    constants not used (a quantity a channel already carries, or one camber does not model).  The
+    range checks of :func:`camber.io.tyre_data.read_tyre_data` apply.
+
+    ``TYRESIDE`` (a constant or header entry, ``LEFT`` or ``RIGHT``: the rig side the tyre was
+    mounted on) is kept in ``notes`` as ``TYRESIDE = 'LEFT'``.  Nothing is mirrored: the data stay
+    as measured, in ISO-W, and a Magic Formula set fitted from them describes the tyre on that side,
+    so the ``.tir`` written from the fit should state the same TYRESIDE (``camber.fit`` copies the
+    start file's TYRESIDE; set it with ``TirFile.set("TYRESIDE", "LEFT")``).  MF-Tyre mirrors a
+    file for the other side of the vehicle by its TYRESIDE (:func:`camber.tyre` with ``mount=``).
 
     Parameters
     ----------
@@ -295,7 +312,8 @@ def read_tydex(path: str | Path, *, channels: Iterable[str] | None = None) -> Ty
     -------
     TyreData
         ``lines`` are the file lines of the data rows; ``notes`` carry the header (RELEASE,
-        MEASID, SUPPLIER ...), the constants used and the ignored channels.
+        MEASID, SUPPLIER ...), the constants used, TYRESIDE, the constants not used and the
+        ignored channels.
 
     Raises
     ------
@@ -321,7 +339,7 @@ def read_tydex(path: str | Path, *, channels: Iterable[str] | None = None) -> Ty
         msg = f"{path}: no **END line: the file may be truncated (last data row at line {tdx.lines[-1]})"
         warnings.warn(CamberWarning(msg), stacklevel=3)
         notes.append(msg)
-    values, used, constants_used = {}, set(), []
+    values, used, constants_used, constant_names = {}, set(), [], set()
     gamma = None
     for key, candidates in TYDEX_NAMES.items():
         if key in CHANNELS and key not in wanted:
@@ -352,6 +370,7 @@ def read_tydex(path: str | Path, *, channels: Iterable[str] | None = None) -> Ty
                     raise CamberError(f"{path}:{e.line}: constant '{name}': '{e.value}' is not a number")
                 values[key] = np.full(n, float(e.value) * source_unit_factor(e.unit, key, f"{path}:{e.line}: constant '{name}'"))
                 constants_used.append(f"{name} = {e.value:g} {e.unit}".rstrip())
+                constant_names.add(name)
                 break
     missing = [k for k in ("Fz", "kappa", "alpha") if k not in values]
     if missing:
@@ -368,6 +387,14 @@ def read_tydex(path: str | Path, *, channels: Iterable[str] | None = None) -> Ty
                           f"channels: {', '.join(names)}")
     if constants_used:
         notes.append(f"{path}: constants used at every point: {', '.join(constants_used)}")
+    side = tdx.constants.get("TYRESIDE") or tdx.header.get("TYRESIDE")
+    if side is not None:
+        notes.append(_side_note(path, side))
+    unused = [e for name, e in tdx.constants.items() if name != "TYRESIDE" and name not in constant_names]
+    if unused:
+        notes.append(f"{path}: constants not used: "
+                     + ", ".join(f"{e.name} = {e.value:g} {e.unit}".rstrip() if isinstance(e.value, float)
+                                 else f"{e.name} = {e.value}" for e in unused))
     ignored = [c for c in names if c not in used]
     if ignored:
         notes.append(f"{path}: ignored column(s) {', '.join(ignored)}")

@@ -9,7 +9,15 @@
   mf61_example.tir (an ISO-W model) gives at that slip angle.
 * A fit from a .tdx file equals the fit from the same data as CSV (Python API and ``camber fit``);
   a DataFrame reads and fits exactly as the CSV it would be saved as.
-* Bad files end in one-line CamberErrors naming the file, line and channel.
+* The camber sign (``gamma = IA``), which the round trip cannot check (it applies TTC_SIGNS both
+  ways): the ISO-W inclination is a rotation about x, so gamma > 0 tilts the top of the wheel to
+  -y (right); mf61_example.tir's camber stiffness Kygamma0 = Fz (PKY6 + PKY7 dfz) (Pacejka 2012,
+  Eq. 4.E30; the evaluator's dFy/dgamma) is negative, a thrust towards the lean; a TTC row whose
+  tilt and force are that state seen in SAE axes (the frame turned 180 deg about x) must read as
+  gamma = +3 deg with the model's Fy.
+* TYDEX: TYRESIDE and unused constants are kept in the notes.
+* Bad files end in one-line CamberErrors naming the file, line and channel (a TTC file without its
+  units row included: its first data row is never read as units).
 """
 
 from __future__ import annotations
@@ -28,7 +36,7 @@ from camber.io.tydex import parse_tydex, read_tydex, write_tydex
 from camber.io.tyre_data import read_tyre_data, synthetic_data, write_tyre_data
 from camber.ocp.fitting.data import TyreData
 from camber.symbolic.errors import CamberError
-from camber.tyres import tyre
+from camber.tyres import _resolve, tyre
 
 DEG = math.pi / 180.0
 
@@ -121,12 +129,35 @@ def test_tydex_hand_written_file(tmp_path):
     np.testing.assert_allclose(d.outputs["Mz"], [55.0, -54.0, 20.0])
     np.testing.assert_array_equal(d.lines, [21, 22, 23])
     assert parse_tydex(path).constants["TYRESIDE"].value == "LEFT"
+    assert any(n.endswith("hand.tdx:10: TYRESIDE = 'LEFT': measured mounted on the left; the data are kept as "
+                          "measured (ISO-W, not mirrored), so a .tir fitted from them should state "
+                          "TYRESIDE = 'LEFT'") for n in d.notes), d.notes
     assert any("MEASID hand_01" in n for n in d.notes)
     assert any("ignored column(s) MEASNUMB, RUNTIME" in n for n in d.notes)
     # the same file with the entries separated by single blanks (not in fixed columns)
     loose = "\n".join(" ".join(line.split()) for line in HAND_TDX.splitlines())
     (tmp_path / "loose.tdx").write_text(loose)
     same(d, read_tydex(tmp_path / "loose.tdx"))
+
+
+def test_tydex_keeps_tyreside_and_unused_constants_in_the_notes(tmp_path):
+    """A RIGHT side given in the header, a constant that a channel also carries and one camber does
+    not model: none of them silently dropped."""
+    text = (HAND_TDX.replace("TYRESIDE  Tyre side                               LEFT\n", "")
+            .replace("MEASID    Measurement ID                          hand_01\n",
+                     "MEASID    Measurement ID                          hand_01\n"
+                     "TYRESIDE  Tyre side                               RIGHT\n")
+            .replace("INCLANGL  Inclination angle             deg       2\n",
+                     "INCLANGL  Inclination angle             deg       2\n"
+                     "FZW       Vertical force                kN        9\n"
+                     "AMBTEMP   Ambient temperature           degC      21\n"))
+    d = read_tydex(_tdx(tmp_path, text, "right.tdx"))
+    np.testing.assert_allclose(d.inputs["Fz"], [4000.0, 4000.0, 2500.0])     # the channel, not the constant
+    side = [n for n in d.notes if "TYRESIDE" in n and "header" not in n]
+    assert len(side) == 1 and "right.tdx:4: TYRESIDE = 'RIGHT': measured mounted on the right" in side[0]
+    assert any(n.endswith("right.tdx: constants not used: FZW = 9 kN, AMBTEMP = 21 degC") for n in d.notes), d.notes
+    unknown = read_tydex(_tdx(tmp_path, HAND_TDX.replace("               LEFT", "            UNKNOWN"), "u.tdx"))
+    assert any("u.tdx:10: TYRESIDE = 'UNKNOWN' (no side stated" in n for n in unknown.notes)
 
 
 def test_tydex_c_axis_forces_are_rotated_by_the_inclination(tmp_path):
@@ -257,7 +288,44 @@ def test_ttc_sae_to_iso_by_hand(tmp_path, mf61):
                          "Mx": 1, "My": -1, "Mz": -1}
 
 
+def test_ttc_camber_sign_from_the_tyre_model(tmp_path, mf61):
+    """gamma = IA, derived from geometry and mf61_example.tir, not from TTC_SIGNS."""
+    g = 3.0 * DEG
+    Fz = 4000.0
+    # ISO-W (x forward, y left, z up): the inclination rotates the wheel about x; the top of the
+    # wheel (+z) goes to R_x(gamma) z = (0, -sin g, cos g): gamma > 0 leans the top to -y, the right
+    Rx = np.array([[1.0, 0.0, 0.0], [0.0, math.cos(g), -math.sin(g)], [0.0, math.sin(g), math.cos(g)]])
+    top_iso = Rx @ np.array([0.0, 0.0, 1.0])
+    assert top_iso[1] < 0.0
+    # the .tir's camber stiffness at alpha = 0 (Pacejka 2012, Eq. 4.E30, at p = NOMPRES, lambdas 1)
+    tir = read_tir(_resolve("mf61_example.tir"))                   # the file camber.tyre read
+    dfz = (Fz - float(tir["FNOMIN"])) / float(tir["FNOMIN"])
+    k_gamma = Fz * (float(tir["PKY6"]) + float(tir["PKY7"]) * dfz)
+    h = 0.05 * DEG
+    slope = (mf61.forces(Fz, 0.0, 0.0, h)["Fy"] - mf61.forces(Fz, 0.0, 0.0, -h)["Fy"]) / (2 * h)
+    assert float(slope) == pytest.approx(k_gamma, rel=0.01)       # the evaluator is that coefficient
+    assert np.sign(k_gamma) == np.sign(top_iso[1]) == -1.0          # camber thrust towards the lean: to the right
+    fy_iso = float(mf61.forces(Fz, 0.0, 0.0, g)["Fy"])
+    assert fy_iso < 0.0
+    # the same physical state in SAE J670 axes (x forward, y right, z down: ISO-W turned 180 deg about x)
+    to_sae = np.diag([1.0, -1.0, -1.0])
+    top_sae = to_sae @ top_iso                                     # (0, sin g, -cos g): the top is at -z
+    ia = math.degrees(math.atan2(top_sae[1], -top_sae[2]))         # SAE inclination: top to +y (right) positive
+    f_sae = to_sae @ np.array([0.0, fy_iso, Fz])                   # force on the tyre
+    assert ia == pytest.approx(3.0, rel=1e-12) and f_sae[1] > 0.0 and f_sae[2] < 0.0
+    path = tmp_path / "camber.dat"
+    path.write_text("Run 5: inclination sweep point\nSA\tIA\tFZ\tFY\tSR\ndeg\tdeg\tN\tN\tnone\n"
+                    f"0.0\t{ia!r}\t{float(f_sae[2])!r}\t{float(f_sae[1])!r}\t0.0\n")
+    d = read_ttc(path)
+    assert d.inputs["gamma"][0] == pytest.approx(g, rel=1e-12)       # IA = +3 deg reads as gamma = +3 deg
+    assert d.outputs["Fy"][0] == pytest.approx(fy_iso, rel=1e-12)    # FY (SAE) > 0 is the model's Fy < 0
+    assert d.inputs["Fz"][0] == pytest.approx(Fz, rel=1e-12)
+
+
 @pytest.mark.parametrize("edit, pattern", [
+    (lambda t: "\n".join(t.splitlines()[:2] + t.splitlines()[3:]) + "\n",
+     r"/hand\.dat:2: no units row after the channel names \(expected units such as s kph deg N \.\.\.\)$"),
+    (lambda t: "\n".join(t.splitlines()[:2]) + "\n", r"/hand\.dat:2: no units row after the channel names"),
     (lambda t: t.replace("\tdeg C\n", "\n"), r"hand\.dat:3: units row has 13 entries, the channel row \(line 2\) has 14"),
     (lambda t: t.replace("1500.0", "15OO.0"), r"hand\.dat:4: channel 'FY': '15OO.0' is not a number"),
     (lambda t: t.replace("-10.0\t1500.0", "-10.0"), r"hand\.dat:4: data row has 13 values"),

@@ -5,6 +5,9 @@
   u' = M^-1 f chained in, CasADi's Jacobian of the compiled outputs) and with finite differences,
   the model's names, and a frequency response equal to the 2-DOF quarter car's closed-form
   transmissibilities (derived below by hand).
+* Both ``state_space`` defaults linearise at the static equilibrium: the symbolic and the compiled
+  quarter car give the same A, B, C, D with no arguments, with the tyre stiff (the wheel-hop row
+  of A holds -(k_s + k_t)/m_u, not the slack tyre's -k_s/m_u of the zero state).
 * Jupyter: the HTML tables parse (html.parser) with one row per parameter / stage / coefficient /
   derivative / metric, and the printed numbers are the objects' values; the LaTeX of a model holds
   its coordinates and one row per equation, and stays bounded for a big model.
@@ -180,6 +183,21 @@ def test_quarter_car_frequency_response_equals_the_closed_form(quarter):
     poles = cm.state_space().poles()
     body = min(abs(poles))
     assert 0.8 < body / (2 * np.pi) < 1.8                        # ~1.3 Hz body bounce of a 320 kg corner
+
+
+def test_default_operating_point_is_the_static_equilibrium_on_both(quarter, systems):
+    model, cm, x0 = quarter
+    sym, comp = model.state_space(), cm.state_space()
+    for name in "ABCD":
+        np.testing.assert_allclose(getattr(sym, name), getattr(comp, name), rtol=1e-12, atol=1e-9, err_msg=name)
+        np.testing.assert_array_equal(getattr(sym, name), getattr(systems[0], name), err_msg=name)   # = at x0
+    p = model.parameters.as_floats()
+    iu, ju = model.state_names.index("zdot_u"), model.state_names.index("z_u")
+    assert sym.A[iu, ju] == pytest.approx(-(p["k_s"] + p["k_t"]) / p["m_u"], rel=1e-12)
+    # the zero state (tyre just touching, slack) is another system: only asked for explicitly
+    assert model.state_space(np.zeros(4)).A[iu, ju] == pytest.approx(-p["k_s"] / p["m_u"], rel=1e-12)
+    with pytest.raises(CamberError, match=r"x must be a state vector or 'equilibrium' \(the default\), got None"):
+        model.state_space(None)
 
 
 def test_state_space_refuses_unknown_names_and_bad_points(quarter):

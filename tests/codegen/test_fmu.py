@@ -12,6 +12,11 @@
   ``rhs`` and ``outputs`` to 1e-12 relative: the same equations.
 * ``fmpy.simulate_fmu`` (its CVode, BDF) on step inputs in every input equals ``camber.simulate``
   (CVODES) on the same inputs, segment by segment, to 1e-6 of each state's range (see TOL_SIM).
+* How fmpy 0.3.32 (model exchange) applies a continuous input between communication points, as
+  export_fmu's docstring and docs/fmu.md state it: on a ramp in F_a, every input value the FMU's
+  right-hand side is evaluated with is the ramp at a communication point at or before that time
+  (held, not interpolated), and the trajectory is camber.simulate's with that staircase input,
+  not with the ramp.
 * Writing refuses to overwrite without ``force``, is byte-identical on a repeat (no timestamps,
   cached binary), keeps the sources only when asked, and bad input is one CamberError line.
 """
@@ -197,6 +202,55 @@ def test_fmpy_simulation_matches_camber_simulate(built, model):
     assert moved >= 4        # the steps really excite the model
 
 
+def test_fmpy_holds_inputs_between_communication_points(built, monkeypatch):
+    """A ramp F_a = 1000 N/s * t on [0, 1] s with a 0.1 s output interval (the communication points)."""
+    from fmpy import fmi3, read_model_description
+
+    cm, path, x0 = built["quarter_car"]
+    vr = {v.name: v.valueReference for v in read_model_description(str(path)).modelVariables}
+    seen, now = [], [0.0]
+    set_time, derivatives = fmi3.FMU3Model.setTime, fmi3.FMU3Model.getContinuousStateDerivatives
+
+    def spy_time(self, t):
+        now[0] = t
+        return set_time(self, t)
+
+    def spy_derivatives(self, *args):   # the input the right-hand side sees, at the time it sees it
+        seen.append((now[0], self.getFloat64([vr["F_a"]])[0]))
+        return derivatives(self, *args)
+
+    monkeypatch.setattr(fmi3.FMU3Model, "setTime", spy_time)
+    monkeypatch.setattr(fmi3.FMU3Model, "getContinuousStateDerivatives", spy_derivatives)
+    rate, interval, stop = 1000.0, 0.1, 1.0
+    ramp = np.array([(0.0, 0.0, 0.0), (stop, 0.0, rate * stop)], dtype=[("time", float), ("z_r", float), ("F_a", float)])
+    res = fmpy.simulate_fmu(str(path), fmi_type="ModelExchange", stop_time=stop, output_interval=interval,
+                            relative_tolerance=FMPY_RTOL, input=ramp, record_events=False, output=cm.state_names)
+    monkeypatch.undo()
+    t_rhs, u_rhs = np.array(seen).T
+    points = np.arange(11) * interval
+    k = np.argmin(np.abs(u_rhs[:, None] - rate * points[None, :]), axis=1)
+    np.testing.assert_allclose(u_rhs, rate * points[k], rtol=0, atol=1e-9)    # always the ramp at a point ...
+    assert np.all(t_rhs >= points[k] - 1e-12)                                  # ... reached already
+    assert np.mean(np.abs(u_rhs - rate * t_rhs) > 1e-6) > 0.9                  # not the ramp at the RHS's time
+    assert len(np.unique(k)) == 10                                             # a new value at each point
+    # trajectories: camber.simulate with the staircase (one constant-input run per interval) vs the ramp
+    t = res["time"]
+    np.testing.assert_allclose(t, points, atol=1e-12)
+    stairs = [np.asarray(x0, float)]
+    for a, b in zip(t[:-1], t[1:]):
+        run = camber.simulate(cm, np.array([a, b]), {"F_a": rate * a}, x0=stairs[-1], method="cvodes")
+        stairs.append(np.array([run[n][-1] for n in cm.state_names]))
+    stairs = np.array(stairs)
+    linear = camber.simulate(cm, t, {"F_a": rate * t}, x0=x0, method="cvodes")
+    for i, n in enumerate(cm.state_names):
+        span = np.ptp(linear[n])
+        to_stairs = np.max(np.abs(res[n] - stairs[:, i])) / span
+        to_ramp = np.max(np.abs(res[n] - linear[n])) / span
+        # measured: 2e-4 .. 0.026 of the range to the staircase (CVode switches at its internal
+        # time, a little past the point), 0.07 .. 0.95 to the ramp
+        assert to_stairs < 0.1 * to_ramp and to_ramp > 0.05, f"{n}: {to_stairs:.3g} vs {to_ramp:.3g}"
+
+
 def test_refuses_overwrite_and_is_reproducible(built, tmp_path):
     cm, path, x0 = built["quarter_car"]
     with pytest.raises(CamberError, match="exists; use --force"):
@@ -251,3 +305,10 @@ def test_unit_exponents():
     assert unit_exponents("1") == {}
     with pytest.raises(CamberError, match="not SI"):
         unit_exponents("km/h", where="state 'v'")
+    # the parser's own errors (unknown, ambiguous, not a string) are one-line CamberErrors naming where
+    for unit, match in (("furlong", r"^state 'v': unknown unit 'furlong'; known: kg, m, s"),
+                        ("N//m", r"^state 'v': ambiguous unit 'N//m'"),
+                        (3, r"^state 'v': unit must be a string")):
+        with pytest.raises(CamberError, match=match) as info:
+            unit_exponents(unit, where="state 'v'")
+        assert "\n" not in str(info.value)
