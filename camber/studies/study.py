@@ -49,11 +49,13 @@ The file (every table but ``[model]`` and ``[parameters]`` optional; SI units, b
     [run]
     backend = "dask"                # dask (LocalCluster unless a scheduler is given) | local
     workers = 2                     # LocalCluster workers
-    chunk_size = 10                 # cases per task (default: four tasks per worker)
+    chunk_size = 10                 # cases per task (default: sweep.default_chunk_size; a resume keeps it)
     native = false                  # run the cases as generated C
     histories = false               # keep every case's time histories (histories.nc / per-case CSV)
 
-Errors are one line naming the file and the key (``study.toml: [sampling] mode: unknown ...``).
+Errors are one line naming the file, the table and the key (``study.toml: [sampling] mode: unknown ...``,
+``study.toml: [run] chunk_size: expected a positive integer, got 'ten'``); every key's type is in
+:data:`TYPES`.
 """
 
 from __future__ import annotations
@@ -68,10 +70,10 @@ from camber.symbolic.errors import CamberError, one_of
 
 from .fits import FIT_KEYS, Fits
 from .sampling import MODES
-from .sweep import SweepResult, optional, progress_line, sweep
+from .sweep import OptionError, SweepResult, check_value, optional, progress_line, sweep
 from .tasks import Kinematics, Simulation
 
-__all__ = ["TABLES", "load_study", "run_study", "OUTPUTS"]
+__all__ = ["TABLES", "TYPES", "load_study", "run_study", "OUTPUTS"]
 
 #: the tables of a study file and their keys
 TABLES = {
@@ -84,6 +86,32 @@ TABLES = {
     "sampling": ("mode", "n", "seed"),
     "metrics": ("names",),
     "run": ("backend", "workers", "chunk_size", "native", "histories", "threads", "retries"),
+}
+#: the type of each key a study file gives (checked by :func:`load_study`; see :func:`check_value`)
+TYPES = {
+    ("model", "name"): "text",
+    ("maneuver", "name"): "text",
+    ("maneuver", "options"): "a table",
+    ("simulation", "duration"): "a number",
+    ("simulation", "dt"): "a number",
+    ("simulation", "speed"): "a number",
+    ("simulation", "method"): "text",
+    ("simulation", "output_every"): "a positive integer",
+    ("simulation", "check"): "true or false",
+    ("kinematics", "analysis"): "text",
+    ("kinematics", "axle"): "text",
+    ("kinematics", "n"): "a positive integer",
+    ("kinematics", "range"): "two numbers [low, high]",
+    ("sampling", "n"): "a positive integer",
+    ("sampling", "seed"): "an integer",
+    ("metrics", "names"): "a list of metric names",
+    ("run", "backend"): "text",
+    ("run", "workers"): "a positive integer",
+    ("run", "chunk_size"): "a positive integer",
+    ("run", "native"): "true or false",
+    ("run", "histories"): "true or false",
+    ("run", "threads"): "a positive integer",
+    ("run", "retries"): "a non-negative integer",
 }
 #: what :func:`run_study` writes into the output directory (besides ``chunks/`` and ``study.json``)
 OUTPUTS = ("summary.csv", "failures.csv", "tornado.png", "scatter_matrix.png")
@@ -127,6 +155,12 @@ def load_study(source) -> tuple[dict, str]:
             for k in value:
                 if k not in keys:
                     raise one_of("key", k, keys, context=f"{where}: [{table}]", sort=False)
+    for (table, key), expected in TYPES.items():
+        if key in data.get(table, {}):
+            try:
+                check_value(data[table][key], expected, key, table, none=False)
+            except OptionError as exc:
+                raise CamberError(f"{where}: [{table}] {key}: {exc.text}") from None
     kinematic = "kinematics" in data
     if "fit" in data:
         for table in ("model", "parameters", "sampling"):
@@ -155,19 +189,27 @@ def load_study(source) -> tuple[dict, str]:
 
     if canonical_name(mode, MODES) not in MODES:
         raise one_of("sampling mode", mode, MODES, context=f"{where}: [sampling] mode", sort=False)
-    names = data.get("metrics", {}).get("names")
-    if names is not None and (not isinstance(names, list) or not all(isinstance(n, str) for n in names)):
-        raise CamberError(f"{where}: [metrics] names: expected a list of metric names, got {names!r}")
     return data, where
 
 
-def _keyed(where: str, table: str, key: str, call):
-    """Run ``call()``, prefixing a CamberError with the file, table and key."""
+def _label(where: str, table: str | None, key: str, text: str) -> str:
+    """``where: [table] key: text`` (without the parts not given; a text naming ``where`` as is)."""
+    if text.startswith(where):
+        return text
+    if table is None:
+        return f"{where}: {text}"
+    return f"{where}: [{table}] {key}: {text}" if key else f"{where}: [{table}] {text}"
+
+
+def _keyed(where: str, table: str | None, key: str, call):
+    """Run ``call()``, prefixing a CamberError with the file, and the table and key it blames: an
+    :class:`~camber.studies.sweep.OptionError`'s own, else ``table`` and ``key``."""
     try:
         return call()
+    except OptionError as exc:
+        raise CamberError(_label(where, exc.table, exc.key, exc.text)) from None
     except CamberError as exc:
-        text = str(exc)
-        raise CamberError(text if text.startswith(where) else f"{where}: [{table}] {key}: {text}") from None
+        raise CamberError(_label(where, table, key, str(exc))) from None
 
 
 def run_study(source, out_dir, *, scheduler: str | None = None, workers: int | None = None, quiet: bool = False,
@@ -267,12 +309,13 @@ def run_study(source, out_dir, *, scheduler: str | None = None, workers: int | N
     show = None if quiet else progress_line(sys.stderr, f"sweep {Path(where).name}")
     if backend == "dask" and not (scheduler or os.environ.get(SCHEDULER_ENV)):
         _keyed(where, "run", "backend", lambda: optional("distributed", "backend = 'dask'"))
-    result = _keyed(where, "fit" if "fit" in data else "parameters", "", lambda: sweep(
+    # sweep's errors name their own table and key (OptionError); the rest only the file, or [fit]
+    result = _keyed(where, "fit" if "fit" in data else None, "", lambda: sweep(
         cm, target, data.get("parameters"), mode=sampling.get("mode", "grid"), n=sampling.get("n"),
         seed=sampling.get("seed", 0), metrics=data.get("metrics", {}).get("names"), histories=histories,
         options=options, backend=backend, scheduler=scheduler, workers=workers or run.get("workers"),
         chunk_size=run.get("chunk_size"), out=out, force=force, threads=run.get("threads"),
-        native=bool(run.get("native", False)), retries=int(run.get("retries", 2)), progress=show))
+        native=run.get("native", False), retries=run.get("retries", 2), progress=show))
     # the table first, the plots after it
     result.to_csv(out / "summary.csv", force=True)
     if result.errors:

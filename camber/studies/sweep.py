@@ -12,10 +12,12 @@ The cases (:mod:`.sampling`) are cut into chunks; each chunk is one task ``(kind
   they complete (``as_completed``) into the table; a chunk whose worker dies is rerun by Dask on
   another worker (and ``retries`` more times on an error).
 
-With ``out`` every finished chunk is written at once (``out/chunks/chunk_NNNNN.json``, atomically)
-next to ``out/study.json`` (the study's fingerprint); running the same study into the same
-directory again skips the chunks already there (resume), a different study is refused unless
-``force``.
+With ``out`` every finished chunk is written at once (``out/chunks/chunk_NNNNN.json``, atomically,
+with the units of its time histories) next to ``out/study.json`` (the study's fingerprint and
+chunk size); running the same study into the same directory again skips the chunks already there
+(resume, with the stored chunk size whatever the workers now), a different study is refused
+unless ``force``.  Without ``chunk_size`` a Dask study is cut by :func:`default_chunk_size` for
+the workers of the connected cluster.
 """
 
 from __future__ import annotations
@@ -38,15 +40,106 @@ from camber.symbolic.errors import CamberError, canonical_name, one_of
 
 from .sampling import CaseTable, case_table
 from .fits import Fits, files_key
-from .tasks import ChunkResult, Kinematics, ModelRef, Simulation, run_chunk
+from .tasks import (ChunkResult, Kinematics, ModelRef, Simulation, check_kinematics, check_maneuver_metrics,
+                    check_simulation_metrics, run_chunk)
 
-__all__ = ["sweep", "SweepResult", "BACKENDS", "SCHEDULER_ENV", "optional"]
+__all__ = ["sweep", "SweepResult", "BACKENDS", "SCHEDULER_ENV", "optional", "check_value", "OptionError",
+           "default_chunk_size", "MIN_CHUNK"]
 
 BACKENDS = ("local", "dask")
 #: environment variable naming a Dask scheduler address (``tcp://host:8786``)
 SCHEDULER_ENV = "CAMBER_DASK_SCHEDULER"
 #: the optional packages of the studies and the extra that installs them
 EXTRA = {"pandas": "studies", "dask": "studies", "distributed": "studies", "xarray": "studies"}
+
+
+class OptionError(CamberError):
+    """A CamberError blamed on one option of :func:`sweep`, which a study file gives as ``key`` of
+    its table ``[table]`` (``table`` None: an option of no table, e.g. the scheduler); ``text`` is
+    the message without the option's name.  :func:`camber.studies.run_study` reports it as
+    ``file.toml: [table] key: text``."""
+
+    def __init__(self, table: str | None, key: str, text: str, option: str | None = None):
+        # option: the keyword's name in sweep()'s message (default key; '' for the bare text)
+        super().__init__(text if option == "" else f"sweep: {option or key}: {text}")
+        self.table, self.key, self.text = table, key, text
+
+
+#: what :func:`check_value` accepts, by the name its messages use
+EXPECTED = ("a positive integer", "a non-negative integer", "an integer", "true or false", "text", "a table",
+            "a list of metric names", "a number", "two numbers [low, high]")
+
+
+def check_value(value, expected: str, name: str, table: str | None = None, *, none: bool = True) -> Any:
+    """``value`` if it is of the ``expected`` type, else an :class:`OptionError` (one line).
+
+    Parameters
+    ----------
+    value : object
+        The option's value (a study file's or a keyword argument's).
+    expected : str
+        One of :data:`EXPECTED`: ``'a positive integer'``, ``'a non-negative integer'``,
+        ``'an integer'`` (Python or NumPy integers, not booleans), ``'true or false'`` (a boolean),
+        ``'text'``, ``'a table'`` (a mapping), ``'a list of metric names'`` (text), ``'a number'``
+        (finite, not a boolean), ``'two numbers [low, high]'``.
+    name : str
+        The option's name (the study file's key).
+    table : str, optional
+        The study file's table holding the option (``'run'``, ``'sampling'`` ...).
+    none : bool
+        Whether None (not given) is accepted.
+
+    Returns
+    -------
+    object
+        ``value`` (an integer as ``int``, a boolean as ``bool``).
+    """
+    if value is None and none:
+        return None
+    integer = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+    if expected == "a positive integer":
+        ok = integer and value >= 1
+    elif expected == "a non-negative integer":
+        ok = integer and value >= 0
+    elif expected == "an integer":
+        ok = integer
+    elif expected == "true or false":
+        ok = isinstance(value, (bool, np.bool_))
+    elif expected == "text":
+        ok = isinstance(value, str)
+    elif expected == "a table":
+        ok = isinstance(value, Mapping)
+    elif expected == "a list of metric names":
+        ok = isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value)
+    elif expected in ("a number", "two numbers [low, high]"):
+        items = [value] if expected == "a number" else list(value) if isinstance(value, (list, tuple)) else []
+        ok = len(items) == (1 if expected == "a number" else 2) and all(
+            isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_))
+            and math.isfinite(v) for v in items)
+    else:
+        raise one_of("expected type", expected, EXPECTED, sort=False)
+    if not ok:
+        raise OptionError(table, name, f"expected {expected}, got {value!r}")
+    if integer:
+        return int(value)
+    return bool(value) if expected == "true or false" else value
+
+
+def _check_options(*, n, seed, histories, options, params, backend, workers, chunk_size, force, threads, native,
+                   retries) -> None:
+    """One-line :class:`OptionError` for a keyword of :func:`sweep` of the wrong type."""
+    check_value(n, "a positive integer", "n", "sampling")
+    check_value(seed, "an integer", "seed", "sampling")
+    check_value(histories, "true or false", "histories", "run", none=False)
+    check_value(options, "a table", "options", "maneuver")
+    check_value(params, "a table", "params", None)
+    check_value(backend, "text", "backend", "run", none=False)
+    check_value(workers, "a positive integer", "workers", "run")
+    check_value(chunk_size, "a positive integer", "chunk_size", "run")
+    check_value(force, "true or false", "force", None, none=False)
+    check_value(threads, "a positive integer", "threads", "run")
+    check_value(native, "true or false", "native", "run", none=False)
+    check_value(retries, "a non-negative integer", "retries", "run", none=False)
 
 
 def optional(module: str, purpose: str = "camber.studies"):
@@ -202,6 +295,8 @@ def _write_chunk(out: Path, k: int, fingerprint: str, res: ChunkResult) -> None:
             "text": {n: [str(v) for v in col] for n, col in res.text.items()}}
     path = _chunk_path(out, k)
     path.parent.mkdir(parents=True, exist_ok=True)
+    if res.histories is not None and res.histories.get("signals") is not None:
+        body["history_units"] = {str(n): str(u) for n, u in (res.histories.get("units") or {}).items()}
     with atomic_write(path, force=True) as fh:
         json.dump(body, fh)
     if res.histories is not None and res.histories.get("signals") is not None:
@@ -227,7 +322,9 @@ def _read_chunk(out: Path, k: int, fingerprint: str, histories: bool) -> ChunkRe
         if not hp.is_file():
             return None
         with np.load(hp) as z:
-            hist = {"t": z["t"], "signals": {n[2:]: z[n] for n in z.files if n.startswith("s_")}, "units": {}}
+            # the units of the signals (chunk files written before they were stored have none)
+            hist = {"t": z["t"], "signals": {n[2:]: z[n] for n in z.files if n.startswith("s_")},
+                    "units": dict(body.get("history_units") or {})}
     metrics = {n: np.array([np.nan if v is None else v for v in col], float) for n, col in body["metrics"].items()}
     return ChunkResult(np.asarray(body["indices"], int), metrics, body.get("units", {}),
                        {int(i): e for i, e in body.get("errors", {}).items()}, hist, dict(body.get("stats", {})),
@@ -296,43 +393,88 @@ def _remote_chunk(kind, spec, cases):
     return res
 
 
-def _run(kind: str, spec: dict, chunks: list, backend: str, scheduler, workers, on_result: Callable,
-         retries: int) -> dict:
-    """Run ``chunks`` (``[(k, cases)]``); ``on_result(k, ChunkResult)`` as each one completes."""
-    if backend == "local":
+def _n_workers(client) -> int:
+    """Workers connected to ``client``'s scheduler now (at least 1)."""
+    return len(client.scheduler_info().get("workers", {})) or 1
+
+
+#: fewest cases per task on Dask, by kind, so that a task lasts a few hundred ms at least and Dask's
+#: per-task cost (a few ms: scheduling, pickling the cases and the result) stays under 5 % of it
+MIN_CHUNK = {"simulation": 128, "maneuver": 64, "kinematics": 4, "fits": 1}
+
+
+def default_chunk_size(kind: str, n_cases: int, n_workers: int) -> int:
+    """Cases per Dask task when none is given: four tasks per worker (load balance), but no fewer
+    than :data:`MIN_CHUNK` cases of the kind per task, and no more than ``n_cases / n_workers``
+    (every worker gets a task).
+
+    Parameters
+    ----------
+    kind : {'simulation', 'maneuver', 'kinematics', 'fits'}
+    n_cases : int
+        Cases of the study.
+    n_workers : int
+        Workers of the connected cluster (``client.scheduler_info()``).
+    """
+    w = max(1, int(n_workers))
+    chunk = max(math.ceil(n_cases / (4 * w)), MIN_CHUNK.get(kind, 1))
+    return max(1, min(chunk, math.ceil(n_cases / w)))
+
+
+def _run(kind: str, spec: dict, chunks: list, client, on_result: Callable, retries: int) -> dict:
+    """Run ``chunks`` (``[(k, cases)]``) here (``client`` None) or on Dask; ``on_result(k, ChunkResult)``
+    as each one completes."""
+    if client is None:
         for k, cases in chunks:
             on_result(k, run_chunk(kind, spec, cases))
         return {"workers": 1}
     distributed = optional("distributed", "sweep(backend='dask')")
-    client, owned = _client(scheduler, workers)
+    n_workers = _n_workers(client)
+    remote = dict(spec)
+    if spec.get("model") is not None:
+        remote["model"] = client.scatter(spec["model"], broadcast=True)
+    remote["threads"] = spec.get("threads") or 1
+    futures = {}
+    run_id = uuid.uuid4().hex[:8]
+    for k, cases in chunks:
+        fut = client.submit(_remote_chunk, kind, remote, cases, key=f"camber-chunk-{spec['_fp'][:12]}-{run_id}-{k}",
+                            retries=retries, pure=False)
+        futures[fut] = k
+    for fut in distributed.as_completed(list(futures)):
+        k = futures[fut]
+        try:
+            res = fut.result()
+        except Exception as exc:      # the whole chunk failed (after Dask's retries): report its cases
+            text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            idx = dict(chunks)[k][0]
+            res = ChunkResult(np.asarray(idx, int), {}, {}, {int(i): f"task failed: {text}" for i in idx}, None,
+                              {"mapped": 0, "looped": 0, "seconds": 0.0, "task_failed": True})
+        on_result(k, res)
+    return {"workers": n_workers}
+
+
+def _close(client, owned) -> None:
+    """Close what :func:`_client` opened (a Client the caller passed stays open)."""
+    if client is None or owned is False:
+        return
+    client.close()
+    if not isinstance(owned, bool):         # the LocalCluster we started
+        owned.close()
+
+
+def _stored_chunk(outdir: Path | None, model_key: str, kind: str, described: str, cases: CaseTable) -> int | None:
+    """The chunk size ``outdir/study.json`` was run with if it holds this very study (its
+    fingerprint, computed with that chunk size, matches), else None."""
+    if outdir is None or not (outdir / "study.json").is_file():
+        return None
     try:
-        n_workers = len(client.scheduler_info().get("workers", {})) or 1
-        remote = dict(spec)
-        if spec.get("model") is not None:
-            remote["model"] = client.scatter(spec["model"], broadcast=True)
-        remote["threads"] = spec.get("threads") or 1
-        futures = {}
-        run_id = uuid.uuid4().hex[:8]
-        for k, cases in chunks:
-            fut = client.submit(_remote_chunk, kind, remote, cases, key=f"camber-chunk-{spec['_fp'][:12]}-{run_id}-{k}",
-                                retries=retries, pure=False)
-            futures[fut] = k
-        for fut in distributed.as_completed(list(futures)):
-            k = futures[fut]
-            try:
-                res = fut.result()
-            except Exception as exc:      # the whole chunk failed (after Dask's retries): report its cases
-                text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-                idx = dict(chunks)[k][0]
-                res = ChunkResult(np.asarray(idx, int), {}, {}, {int(i): f"task failed: {text}" for i in idx}, None,
-                                  {"mapped": 0, "looped": 0, "seconds": 0.0, "task_failed": True})
-            on_result(k, res)
-        return {"workers": n_workers}
-    finally:
-        if owned is not False:              # a Client the caller passed stays open
-            client.close()
-        if not isinstance(owned, bool):     # the LocalCluster we started
-            owned.close()
+        body = json.loads((outdir / "study.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    size = body.get("chunk_size") if isinstance(body, dict) else None
+    if not isinstance(size, int) or isinstance(size, bool) or size < 1:
+        return None
+    return size if _fingerprint(model_key, kind, described, cases, size) == body.get("fingerprint") else None
 
 
 def _token(value) -> str:
@@ -407,7 +549,8 @@ def sweep(cm, maneuver=None, parameters=None, *, mode: str = "grid", n: int | No
     seed : int, optional
         Random seed of the sampling.
     metrics : list or dict, optional
-        Manoeuvre: names of its metrics to keep (default all its scalar metrics and ``passed``);
+        Checked before any task is submitted (a manoeuvre's names against one run of it on the
+        base parameters).  Manoeuvre: names of its metrics to keep (default all its scalar metrics and ``passed``);
         simulation: ``'statistic:signal'`` (``'rms:body_acceleration'``; default rms and peak
         of every output).  Callables ``f(result) -> float`` (a ``ManeuverResult`` or
         ``SimulationResult``) are metrics too, named by the dict key or the function's name.
@@ -424,7 +567,9 @@ def sweep(cm, maneuver=None, parameters=None, *, mode: str = "grid", n: int | No
     workers : int, optional
         Workers of the ``LocalCluster`` (default 2).
     chunk_size : int, optional
-        Cases per task (default: every case in one task locally; four tasks per worker on Dask).
+        Cases per task (default: every case in one task locally; on Dask :func:`default_chunk_size`
+        of the connected cluster's workers).  Resuming into ``out`` keeps the chunk size its
+        ``study.json`` records; another one given explicitly is refused.
     out : str or Path, optional
         Directory for the per-chunk results (resume: finished chunks are read back, not rerun).
     force : bool
@@ -441,10 +586,22 @@ def sweep(cm, maneuver=None, parameters=None, *, mode: str = "grid", n: int | No
     Returns
     -------
     SweepResult
+
+    Raises
+    ------
+    CamberError
+        One line, before any case runs: an option of the wrong type (:func:`check_value`), an
+        unknown parameter, metric, statistic, signal or analysis (an :class:`OptionError`
+        naming the study file's table and key).
     """
     from camber.codegen.compiled import CompiledModel
     from camber.maneuvers.base import Maneuver
 
+    _check_options(n=n, seed=seed, histories=histories, options=options, params=params, backend=backend,
+                   workers=workers, chunk_size=chunk_size, force=force, threads=threads, native=native,
+                   retries=retries)
+    if metrics is not None and not isinstance(metrics, (list, tuple, Mapping)):
+        raise OptionError("metrics", "names", f"expected a list of metric names, got {metrics!r}", "metrics")
     if isinstance(maneuver, Fits):
         return _sweep_fits(maneuver, parameters, metrics, histories, backend, scheduler, workers, chunk_size, out,
                           force, threads, retries, progress)
@@ -459,11 +616,12 @@ def sweep(cm, maneuver=None, parameters=None, *, mode: str = "grid", n: int | No
         raise CamberError(f"sweep: expected a compiled model (camber.compiled(name)[0]) or a model name, got {cm!r}")
     backend = canonical_name(backend, BACKENDS) if isinstance(backend, str) else backend
     if backend not in BACKENDS:
-        raise one_of("sweep backend", str(backend), BACKENDS, sort=False)
-    cases = case_table(parameters, mode, n, seed)
+        raise OptionError("run", "backend", str(one_of("sweep backend", str(backend), BACKENDS, sort=False)), "")
+    cases = _cases(parameters, mode, n, seed)
     for name in cases.names:
         if name not in cm.parameter_names:
-            raise one_of("parameter to sweep", name, cm.parameter_names, context=f"model '{cm.name}'", sort=False)
+            raise OptionError("parameters", name, str(one_of("parameter to sweep", name, cm.parameter_names,
+                                                             context=f"model '{cm.name}'", sort=False)), "")
     if isinstance(maneuver, Simulation):
         kind, spec = "simulation", {"simulation": maneuver}
     elif isinstance(maneuver, Maneuver):
@@ -480,10 +638,38 @@ def sweep(cm, maneuver=None, parameters=None, *, mode: str = "grid", n: int | No
         raise CamberError("sweep: expected a manoeuvre name, a Maneuver, a Simulation or a Kinematics, "
                           f"got {maneuver!r}")
     base = cm.parameter_vector(params)                      # checks the names and values
+    # the metrics, checked before any task runs (on Dask a bad name would fail every chunk)
+    if kind == "simulation":
+        _blame_metrics(check_simulation_metrics, cm, metrics)
+    else:
+        _blame_metrics(check_maneuver_metrics, cm, *spec["maneuver"], base, metrics)
     spec.update(model=ModelRef(cm), metrics=metrics, histories=bool(histories), native=bool(native),
                 threads=threads, base_params=base.tolist())
     return _execute(kind, spec, cases, spec["model"].key, backend, scheduler, workers, chunk_size, out, force,
                     retries, progress, histories, {"model": cm.name})
+
+
+def _cases(parameters, mode, n, seed) -> CaseTable:
+    """:func:`case_table`, its errors blamed on ``[sampling]`` or ``[parameters]`` (:class:`OptionError`)."""
+    try:
+        return case_table(parameters, mode, n, seed)
+    except CamberError as exc:
+        text = str(exc)
+        if text.startswith("unknown sampling mode"):
+            raise OptionError("sampling", "mode", text, "") from None
+        if text.startswith("sampling '"):
+            raise OptionError("sampling", "n", text, "") from None
+        raise OptionError("parameters", "", text.removeprefix("parameters: "), "") from None
+
+
+def _blame_metrics(check: Callable, *args) -> None:
+    """Run a metric check, its CamberError blamed on the metrics (``[metrics] names`` of a study file)."""
+    try:
+        check(*args)
+    except OptionError:
+        raise
+    except CamberError as exc:
+        raise OptionError("metrics", "names", str(exc), "metrics") from None
 
 
 def _sweep_kinematics(job: Kinematics, parameters, mode, n, seed, metrics, histories, backend, scheduler, workers,
@@ -491,11 +677,21 @@ def _sweep_kinematics(job: Kinematics, parameters, mode, n, seed, metrics, histo
     """:func:`sweep` of a :class:`Kinematics` job (hardpoint coordinates as the parameters)."""
     backend = canonical_name(backend, BACKENDS) if isinstance(backend, str) else backend
     if backend not in BACKENDS:
-        raise one_of("sweep backend", str(backend), BACKENDS, sort=False)
-    cases = case_table(parameters, mode, n, seed)
+        raise OptionError("run", "backend", str(one_of("sweep backend", str(backend), BACKENDS, sort=False)), "")
+    cases = _cases(parameters, mode, n, seed)
     data, label = job.data()
     for name in cases.names:
-        job.check_parameter(name, data)
+        try:
+            job.check_parameter(name, data)
+        except CamberError as exc:
+            raise OptionError("parameters", name, str(exc), "") from None
+    try:
+        check_kinematics(job, data, label, metrics)
+    except CamberError as exc:
+        text = str(exc)
+        if text.startswith("unknown kinematic analysis"):
+            raise OptionError("kinematics", "analysis", text, "analysis") from None
+        raise OptionError("metrics", "names", text, "metrics") from None
     spec = {"kinematics": job, "metrics": metrics, "histories": bool(histories), "model": None}
     key = hashlib.sha256(repr(sorted(data.items())).encode()).hexdigest()
     return _execute("kinematics", spec, cases, key, backend, scheduler, workers, chunk_size, out, force, retries,
@@ -506,17 +702,43 @@ def _execute(kind: str, spec: dict, cases: CaseTable, model_key: str, backend: s
              out, force: bool, retries: int, progress, histories: bool, about: dict) -> SweepResult:
     """Chunk the cases, skip the chunks ``out`` already holds, run the rest, assemble the result."""
     N = len(cases)
-    if chunk_size is None:
-        chunk = N if backend == "local" else max(1, math.ceil(N / (4 * (workers or 2))))
-    else:
-        chunk = int(chunk_size)
-        if chunk < 1:
-            raise CamberError(f"chunk_size: must be a positive integer, got {chunk_size}")
-    fp = _fingerprint(model_key, kind, _describe(kind, spec), cases, chunk)
+    outdir = Path(out) if out is not None else None
+    described = _describe(kind, spec)
+    # a resumed study keeps its chunking (hence its fingerprint), whatever the workers now
+    stored = None if force else _stored_chunk(outdir, model_key, kind, described, cases)
+    chunk = check_value(chunk_size, "a positive integer", "chunk_size", "run")
+    if chunk is not None and stored is not None and chunk != stored:
+        raise OptionError("run", "chunk_size", f"{outdir / 'study.json'} holds this study run in chunks of {stored} "
+                          f"cases, not {chunk}; resume with chunk_size={stored} (or none), or use force=True "
+                          "(--force) to start over")
+    chunk = chunk or stored
+    box: dict = {"client": None, "owned": None}
+
+    def connect():
+        """The Dask client (connected at the first need: a finished study resumes without one)."""
+        if box["client"] is None:
+            box["client"], box["owned"] = _client(scheduler, workers)
+        return box["client"]
+
+    try:
+        if chunk is None:                   # local: one chunk; Dask: sized to the connected cluster
+            chunk = max(N, 1) if backend == "local" else default_chunk_size(kind, N, _n_workers(connect()))
+        return _execute_chunks(kind, spec, cases, model_key, described, chunk, backend,
+                               None if backend == "local" else connect, outdir, force, retries, progress,
+                               histories, about)
+    finally:
+        _close(box["client"], box["owned"])
+
+
+def _execute_chunks(kind: str, spec: dict, cases: CaseTable, model_key: str, described: str, chunk: int,
+                    backend: str, connect, outdir: Path | None, force: bool, retries: int, progress,
+                    histories: bool, about: dict) -> SweepResult:
+    """:func:`_execute` once the chunk size is known (``connect()`` the Dask client, None: run here)."""
+    N = len(cases)
+    fp = _fingerprint(model_key, kind, described, cases, chunk)
     spec["_fp"] = fp
     chunks = [(k, (np.arange(s, min(N, s + chunk)), list(cases.names), cases.values[s:s + chunk]))
               for k, s in enumerate(range(0, N, chunk))]
-    outdir = Path(out) if out is not None else None
     results: dict = {}
     skipped = 0
     if outdir is not None:
@@ -547,7 +769,8 @@ def _execute(kind: str, spec: dict, cases: CaseTable, model_key: str, backend: s
 
     if progress is not None and skipped:
         progress(counts["done"], counts["failed"], N, 0.0)
-    info = _run(kind, spec, todo, backend, scheduler, workers, on_result, retries) if todo else {"workers": 0}
+    info = _run(kind, spec, todo, connect() if connect is not None else None, on_result, retries) if todo \
+        else {"workers": 0}
     return _assemble(cases, results, len(chunks), len(todo), skipped, time.perf_counter() - start, backend,
                      info, bool(histories))
 
@@ -581,6 +804,9 @@ def _assemble(cases: CaseTable, results: dict, n_chunks: int, n_run: int, skippe
                 hist = {"t": np.asarray(r.histories["t"], float),
                         "signals": {n: np.full((N, v.shape[1]), np.nan) for n, v in r.histories["signals"].items()},
                         "units": dict(r.histories.get("units") or {})}
+            for n, u in (r.histories.get("units") or {}).items():
+                if u and not hist["units"].get(n):      # a resumed old chunk file may have none
+                    hist["units"][n] = u
             for n, v in r.histories["signals"].items():
                 if n in hist["signals"]:
                     hist["signals"][n][r.indices] = v
@@ -645,7 +871,7 @@ def _sweep_fits(job: Fits, parameters: Any = None, metrics: Sequence[str] | None
         raise CamberError(f"sweep: the metrics of a Fits study are a list of names, got {metrics!r}")
     backend = canonical_name(backend, BACKENDS) if isinstance(backend, str) else backend
     if backend not in BACKENDS:
-        raise one_of("sweep backend", str(backend), BACKENDS, sort=False)
+        raise OptionError("run", "backend", str(one_of("sweep backend", str(backend), BACKENDS, sort=False)), "")
     job.check()
     paths = job.paths()
     cases = CaseTable([], np.zeros((len(paths), 0)), "files", None)

@@ -47,8 +47,8 @@ from .batch import batch_equilibrium, batch_simulate, fits_mapped, input_grids
 from .fits import Fits, run_fits
 
 __all__ = ["KINDS", "STATISTICS", "ANALYSES", "ModelRef", "Simulation", "Kinematics", "Fits", "ChunkResult",
-           "run_chunk",
-           "signal_metric", "default_metrics"]
+           "run_chunk", "signal_metric", "default_metrics", "check_simulation_metrics", "check_maneuver_metrics",
+           "check_kinematics"]
 
 #: what a statistic of a signal means (``'stat:signal'`` metrics), over the whole record
 STATISTICS = {
@@ -513,6 +513,30 @@ def _flatten(metrics: Mapping, prefix: str = "") -> dict:
     return out
 
 
+def _equilibrium_memo(cm: CompiledModel) -> CompiledModel:
+    """A shallow copy of ``cm`` (the same Functions and ``memo``) whose ``static_equilibrium``
+    remembers its results by their arguments: a manoeuvre's replayed run reuses the equilibrium its
+    recorded run computed instead of solving it again.  One copy per chunk (so threads of a worker
+    never share the memo)."""
+    import copy
+
+    proxy = copy.copy(cm)
+    solved: dict = {}
+    solve = cm.static_equilibrium
+
+    def static_equilibrium(u=None, p=None, tol: float = 1e-10) -> np.ndarray:
+        uu = np.zeros(cm.n_inputs) if u is None else np.asarray(u, float).ravel()
+        pp = cm.parameter_vector(p)
+        key = (uu.tobytes(), pp.tobytes(), float(tol))
+        if key not in solved:
+            solved[key] = solve(uu, pp, tol)
+        return solved[key].copy()
+
+    static_equilibrium.__doc__ = cm.static_equilibrium.__doc__
+    proxy.static_equilibrium = static_equilibrium
+    return proxy
+
+
 def _run_maneuver(cm: CompiledModel, spec: dict, P: np.ndarray):
     from camber.codegen.simulate import SimulationResult, _canonical_method, _initial_state
     from camber.maneuvers import maneuver
@@ -524,6 +548,8 @@ def _run_maneuver(cm: CompiledModel, spec: dict, P: np.ndarray):
     errors: dict = {}
     calls: dict = {}
     results: dict = {}
+    model = cm
+    cm = _equilibrium_memo(model)          # the manoeuvre's runs see this copy; the batch runs on `model`
     for i in range(N):
         rec = _Recorder()
         try:
@@ -558,7 +584,7 @@ def _run_maneuver(cm: CompiledModel, spec: dict, P: np.ndarray):
             U.append(u), Um.append(um), X0.append(x0), Pg.append(p), ok.append(i)
         if not ok:
             continue
-        br = batch_simulate(cm, t, np.stack(U), np.stack(Um), np.stack(X0), np.stack(Pg), method, stride, check,
+        br = batch_simulate(model, t, np.stack(U), np.stack(Um), np.stack(X0), np.stack(Pg), method, stride, check,
                             bool(spec.get("native", False)), spec.get("threads"))
         stats["mapped"] += len(ok)
         for j, i in enumerate(ok):
@@ -685,9 +711,90 @@ class Kinematics:
         return axle, point, idx
 
 
-def _run_kinematics(cm, spec: dict, P) -> tuple:
+def _analyse(job: "Kinematics", analysis: str, data: dict, label: str):
+    """``job``'s analysis (canonical name) of the geometry ``data`` (a parsed geometry file): its curves."""
     from camber import kinematics as kin
     from camber.symbolic.kinematics.geometry import geometry_from_dict
+
+    s = kin.KinematicSuspension(geometry_from_dict(data, name=label))
+    if analysis == "parallel-travel":
+        return kin.parallel_travel(s, job.axle, job.range, job.n)
+    if analysis == "opposite-travel":
+        return kin.opposite_travel(s, job.axle, job.range, job.n)
+    return kin.steer_sweep(s, job.axle, job.range, job.n)
+
+
+def _kinematics_metric_error(m: str, cols) -> str:
+    return (f"kinematics metric '{m}': expected 'statistic:column' with a statistic of design, "
+            f"{', '.join(STATISTICS)} and a column of {', '.join(cols)}")
+
+
+def check_kinematics(job: "Kinematics", data: dict, label: str, metrics) -> None:
+    """Check a kinematics study before its cases run: the analysis' name and every named metric
+    (``'statistic:column'``, the columns those of the analysis of the unmodified geometry, run
+    once here; if that run fails, the columns are left to the cases).  One-line CamberError.
+
+    Parameters
+    ----------
+    job : Kinematics
+    data : dict
+        The parsed geometry (:meth:`Kinematics.data`).
+    label : str
+        The geometry's name.
+    metrics : list, dict or None
+        The study's metrics (None: the defaults, always valid).
+    """
+    analysis = canonical_name(job.analysis, ANALYSES) if isinstance(job.analysis, str) else job.analysis
+    if analysis not in ANALYSES:
+        raise one_of("kinematic analysis", str(job.analysis), ANALYSES, sort=False)
+    named = _named_metrics(metrics) if metrics is not None else []
+    for m in named:
+        stat, _, col = m.partition(":")
+        if not col or (stat not in STATISTICS and stat != "design"):
+            raise CamberError(_kinematics_metric_error(m, ["(see the analysis' curves)"]))
+    if not named:
+        return
+    try:
+        curves = _analyse(job, analysis, data, label)
+    except Exception:                       # noqa: BLE001 - the cases report their own failures
+        return
+    for m in named:
+        if m.partition(":")[2] not in curves.columns:
+            raise CamberError(_kinematics_metric_error(m, curves.columns))
+
+
+def check_simulation_metrics(cm: CompiledModel, metrics) -> None:
+    """Check a simulation study's named metrics (``'statistic:signal'``, :func:`signal_metric`)
+    against the model's states, inputs and outputs before any case runs (one-line CamberError)."""
+    names = list(cm.state_names) + list(cm.input_names) + list(cm.output_names)
+    for m in _named_metrics(metrics):
+        signal_metric(m, names)
+
+
+def check_maneuver_metrics(cm: CompiledModel, name: str, options: dict, base: np.ndarray, metrics) -> None:
+    """Check a manoeuvre study's named metrics before its cases run: the manoeuvre is run once on
+    the base parameters ``base`` (SI vector) and every name must be one of its scalar metrics
+    (nested ones as ``outer.inner``) or ``passed``.  If that run fails, the names are left to the
+    cases (each failing case reports its own error).  One-line CamberError naming the metric and
+    the valid ones."""
+    named = _named_metrics(metrics) if metrics is not None else []
+    if not named:
+        return
+    from camber.maneuvers import maneuver
+
+    try:
+        res = maneuver(name, **options).run(cm, params=base)
+    except Exception:                       # noqa: BLE001 - the cases report their own failures
+        return
+    flat = _flatten(res.metrics)
+    if res.passed is not None:
+        flat["passed"] = 1.0
+    for w in named:
+        if w not in flat:
+            raise one_of("metric", w, flat, context=f"manoeuvre '{res.maneuver}'", sort=False)
+
+
+def _run_kinematics(cm, spec: dict, P) -> tuple:
     from camber.symbolic.units import to_si
 
     job: Kinematics = spec["kinematics"]
@@ -705,7 +812,7 @@ def _run_kinematics(cm, spec: dict, P) -> tuple:
     units: dict = {}
     funcs = _callable_metrics(metrics)
     keep = spec.get("histories", False)
-    hist, hist_x = None, None
+    hist, hist_x, hist_units = None, None, {}
     import copy
 
     for i in range(N):
@@ -715,14 +822,7 @@ def _run_kinematics(cm, spec: dict, P) -> tuple:
             pt[k] = float(v) / scale
             data[axle]["hardpoints"][point] = pt
         try:
-            geo = geometry_from_dict(data, name=f"{label} (case {i})")
-            s = kin.KinematicSuspension(geo)
-            if analysis == "parallel-travel":
-                curves = kin.parallel_travel(s, job.axle, job.range, job.n)
-            elif analysis == "opposite-travel":
-                curves = kin.opposite_travel(s, job.axle, job.range, job.n)
-            else:
-                curves = kin.steer_sweep(s, job.axle, job.range, job.n)
+            curves = _analyse(job, analysis, data, f"{label} (case {i})")
         except Exception as exc:            # noqa: BLE001 - this variation fails, not the study
             errors[i] = _message(exc)
             continue
@@ -733,8 +833,7 @@ def _run_kinematics(cm, spec: dict, P) -> tuple:
         for m in wanted:
             stat, _, col = m.partition(":")
             if col not in cols or stat not in STATISTICS and stat != "design":
-                errors[i] = (f"kinematics metric '{m}': expected 'statistic:column' with a statistic of design, "
-                             f"{', '.join(STATISTICS)} and a column of {', '.join(cols)}")
+                errors[i] = _kinematics_metric_error(m, cols)
                 break
             v = np.asarray(cols[col], float)
             out.setdefault(m, np.full(N, np.nan))[i] = v[curves.design_index] if stat == "design" else \
@@ -747,13 +846,14 @@ def _run_kinematics(cm, spec: dict, P) -> tuple:
             if hist is None:
                 hist_x = np.asarray(cols[curves.x], float)
                 hist = {c: np.full((N, hist_x.size), np.nan) for c in cols}
+                hist_units = {c: curves.units.get(c, "") for c in cols}
             for c in hist:
                 if c in cols and np.asarray(cols[c]).size == hist_x.size:
                     hist[c][i] = cols[c]
     for i in errors:
         for col in out.values():
             col[i] = np.nan
-    histories = {"t": hist_x, "signals": hist, "units": {}} if keep and hist is not None else None
+    histories = {"t": hist_x, "signals": hist, "units": dict(hist_units)} if keep and hist is not None else None
     return out, units, histories, errors, {"mapped": 0, "looped": N}
 
 

@@ -210,8 +210,8 @@ def test_maneuver_with_cvodes_runs_case_by_case(cm):
 def test_unknown_metric_and_parameter_are_one_line_errors(cm):
     with pytest.raises(CamberError, match="unknown parameter to sweep 'k_x'"):
         sweep(cm, "bump", {"k_x": [1.0]})
-    res = sweep(cm, "bump", {"k_s": [2e4]}, options={"duration": 0.5}, metrics=["nope"])
-    assert "unknown metric 'nope'" in res.errors[0]
+    with pytest.raises(CamberError, match="unknown metric 'nope'; valid: rms_body_acceleration"):
+        sweep(cm, "bump", {"k_s": [2e4]}, options={"duration": 0.5}, metrics=["nope"])
     with pytest.raises(CamberError, match="unknown statistic"):
         sweep(cm, Simulation(duration=0.1), {"k_s": [2e4]}, metrics=["median:z_s"])
 
@@ -435,12 +435,12 @@ def test_a_chunk_whose_task_failed_is_not_stored_so_a_resume_reruns_it(tmp_path,
     cm, _ = camber.compiled("quarter_car")
     original = sw._run
 
-    def flaky(kind, spec, chunks, backend, scheduler, workers, on_result, retries):
+    def flaky(kind, spec, chunks, client, on_result, retries):
         k, cases = chunks[0]
         idx = np.asarray(cases[0], int)
         on_result(k, ChunkResult(idx, {}, {}, {int(i): "task failed: worker lost" for i in idx}, None,
                                  {"mapped": 0, "looped": 0, "seconds": 0.0, "task_failed": True}))
-        return original(kind, spec, chunks[1:], backend, scheduler, workers, on_result, retries)
+        return original(kind, spec, chunks[1:], client, on_result, retries)
 
     sim = Simulation(duration=0.2, dt=1e-3, inputs={"z_r": 0.01})
     monkeypatch.setattr(sw, "_run", flaky)
