@@ -208,7 +208,8 @@ def batch_simulate(cm: CompiledModel, t: np.ndarray, U: np.ndarray, Um: np.ndarr
     native : bool
         Run generated C (see :func:`case_function`).
     threads : int, optional
-        Threads of CasADi's map (default: every core this process may use).
+        Threads of CasADi's map (default: 1 for generated C, which then runs CasADi's serial map,
+        measured faster than its thread map here; every core this process may use for the VM).
     block : int, optional
         Cases per mapped call (default: as many as fit in :data:`BLOCK_BYTES`).
 
@@ -226,7 +227,10 @@ def batch_simulate(cm: CompiledModel, t: np.ndarray, U: np.ndarray, Um: np.ndarr
     h = (t[-1] - t[0]) / n
     shared = np.ndim(U) == 2
     nx, nu, ny, ns = cm.n_states, cm.n_inputs, len(cm.output_names), t.size
-    threads = default_threads() if threads is None else max(1, int(threads))
+    # default: generated C on one thread (CasADi's serial map; its thread map measured 1.3-2x slower
+    # per case for generated code on 2 cores: benchmarks/bench_sweep.py), the VM on every core;
+    # more cores for generated code come from more processes (Dask workers)
+    threads = (1 if native else default_threads()) if threads is None else max(1, int(threads))
     per_case = 8.0 * ns * (2 * nx + 2 * ny + nu) + (0 if shared else 8.0 * nu * (2 * n + 1) * 2)
     B = int(block) if block else int(max(1, min(N, BLOCK_BYTES // max(per_case, 1.0))))
     B = max(1, min(B, N))
@@ -258,8 +262,11 @@ def batch_simulate(cm: CompiledModel, t: np.ndarray, U: np.ndarray, Um: np.ndarr
         idx = np.arange(start, min(N, start + B))
         b = idx.size
         reduce_in = [1, 2, 4] if shared else [4]        # shared inputs: U, Um (when shared) and h
-        fb = F if b == 1 else _memo(cm, key + ("map", b, min(threads, b), shared), lambda: F.map(
-            f"{F.name()}_map{b}", "thread", b, reduce_in, [], {"max_num_threads": min(threads, b)}))
+        nt = min(threads, b)
+        # one thread: CasADi's serial map (its thread map costs 1.5-2x more per case on one thread)
+        fb = F if b == 1 else _memo(cm, key + ("map", b, nt, shared), lambda: F.map(
+            f"{F.name()}_map{b}", "serial", b, reduce_in, []) if nt == 1 else F.map(
+            f"{F.name()}_map{b}", "thread", b, reduce_in, [], {"max_num_threads": nt}))
         if shared:
             args_u = (Uc, Umc)
         else:   # case after case along the columns: (nu x (n+1) b) column-major is ((n+1) b) x nu row-major

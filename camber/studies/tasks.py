@@ -68,6 +68,9 @@ STATISTICS = {
 # the model, shipped once
 # ------------------------------------------------------------------------------------------------
 
+#: bytes of time histories one mapped block may hold when only metrics are kept (the rest is reduced)
+RESULT_BYTES = 64 * 2 ** 20
+
 _MODELS: dict[str, CompiledModel] = {}
 _MODELS_LOCK = threading.Lock()
 
@@ -354,36 +357,44 @@ def _run_simulation(cm: CompiledModel, spec: dict, P: np.ndarray) -> tuple[dict,
     if fits_mapped(method, t, stride):
         shared = isinstance(inputs, dict)
         if shared:
-            U, Um = input_grids(cm, inputs, t, stride)
-        else:
-            grids = [input_grids(cm, inputs[i], t, stride) for i in range(N)]
-            U, Um = np.stack([g[0] for g in grids]), np.stack([g[1] for g in grids])
-        X0, eq_errors = _initial_states(cm, sim.x0, U[:, 0] if shared else U[:, :, 0], P)
-        br = batch_simulate(cm, t, U, Um, X0, P, method, stride, sim.check, bool(spec.get("native", False)),
-                            spec.get("threads"))
-        stats["mapped"] += N
-        for i in range(N):
-            err = eq_errors[i] or br.errors[i]
-            if err is not None:
-                errors[i] = err
-        S = {"X": br.X, "U": br.U, "Y": br.Y}
+            U_shared, Um_shared = input_grids(cm, inputs, t, stride)
         signal_rows = {n: ("X", k) for k, n in enumerate(cm.state_names)}
         signal_rows.update({n: ("U", k) for k, n in enumerate(cm.input_names)})
         signal_rows.update({n: ("Y", k) for k, n in enumerate(cm.output_names)})
-        for lab, (stat, sig) in zip(labels, named):
-            which, k = signal_rows[sig]
-            out[lab] = _statistic(stat, S[which][:, k, :])
-        if hist is not None:
-            for n in names:
-                which, k = signal_rows[n]
-                hist[n] = S[which][:, k, :]
-        if funcs:
-            groups = {"states": list(cm.state_names), "inputs": list(cm.input_names), "outputs": list(cm.output_names)}
-            for i in range(N):
-                if i in errors:
-                    continue
-                res = SimulationResult(t, br.data(cm, i), dict(cm.units), cm.name, method, groups)
-                _apply_callables(funcs, res, out, i, errors)
+        groups = {"states": list(cm.state_names), "inputs": list(cm.input_names), "outputs": list(cm.output_names)}
+        # without histories, the cases run in blocks whose time histories fit in RESULT_BYTES and are
+        # reduced to metrics block by block: memory stays flat however many cases there are
+        per_case = 8.0 * t.size * (2 * cm.n_states + 2 * len(cm.output_names) + cm.n_inputs)
+        block = N if hist is not None else int(max(1, min(N, RESULT_BYTES // max(per_case, 1.0))))
+        for a in range(0, N, block):
+            idx = np.arange(a, min(N, a + block))
+            if shared:
+                U, Um = U_shared, Um_shared
+            else:
+                grids = [input_grids(cm, inputs[i], t, stride) for i in idx]
+                U, Um = np.stack([g[0] for g in grids]), np.stack([g[1] for g in grids])
+            X0, eq_errors = _initial_states(cm, sim.x0, U[:, 0] if shared else U[:, :, 0], P[idx])
+            br = batch_simulate(cm, t, U, Um, X0, P[idx], method, stride, sim.check,
+                                bool(spec.get("native", False)), spec.get("threads"))
+            stats["mapped"] += idx.size
+            for j, i in enumerate(idx):
+                err = eq_errors[j] or br.errors[j]
+                if err is not None:
+                    errors[int(i)] = err
+            S = {"X": br.X, "U": br.U, "Y": br.Y}
+            for lab, (stat, sig) in zip(labels, named):
+                which, k = signal_rows[sig]
+                out[lab][idx] = _statistic(stat, S[which][:, k, :])
+            if hist is not None:
+                for n in names:
+                    which, k = signal_rows[n]
+                    hist[n][idx] = S[which][:, k, :]
+            if funcs:
+                for j, i in enumerate(idx):
+                    if int(i) in errors:
+                        continue
+                    res = SimulationResult(t, br.data(cm, j), dict(cm.units), cm.name, method, groups)
+                    _apply_callables(funcs, res, out, int(i), errors)
     else:
         for i in range(N):
             try:

@@ -449,3 +449,26 @@ def test_a_chunk_whose_task_failed_is_not_stored_so_a_resume_reruns_it(tmp_path,
     monkeypatch.setattr(sw, "_run", original)
     second = sweep(cm, sim, {"k_s": [2e4, 3e4]}, metrics=["rms:z_s"], out=tmp_path / "s", chunk_size=1)
     assert second.stats["chunks_run"] == 1 and second.stats["chunks_skipped"] == 1 and not second.errors
+
+
+def test_metrics_reduced_block_by_block_equal_the_whole_batch(monkeypatch):
+    """Without histories the cases run in blocks whose time histories fit in RESULT_BYTES, each reduced
+    to its metrics: the same metrics as one block holding every case."""
+    import importlib
+
+    import camber
+    from camber.studies import Simulation, sweep
+
+    tasks = importlib.import_module("camber.studies.tasks")
+    cm, _ = camber.compiled("quarter_car")
+    sim = Simulation(duration=0.3, dt=1e-3, inputs={"z_r": camber.road.bump().at_speed(10.0)})
+    params = {"k_s": [1.5e4, 2.5e4, 3.5e4], "c_s": [2000.0, 3000.0, 4000.0]}
+    whole = sweep(cm, sim, params, metrics=["rms:body_acceleration", "peak:tyre_load", "final:z_s"])
+    calls = []
+    original = tasks.batch_simulate
+    monkeypatch.setattr(tasks, "batch_simulate", lambda *a, **k: calls.append(len(a[5])) or original(*a, **k))
+    monkeypatch.setattr(tasks, "RESULT_BYTES", 1.0)              # one case per block
+    blocks = sweep(cm, sim, params, metrics=["rms:body_acceleration", "peak:tyre_load", "final:z_s"])
+    assert calls == [1] * 9 and blocks.stats["mapped"] == whole.stats["mapped"] == 9
+    for name in whole.metrics:
+        np.testing.assert_allclose(blocks.metrics[name], whole.metrics[name], rtol=1e-13)
