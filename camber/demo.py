@@ -709,7 +709,7 @@ def _study_section(out: Path, force: bool, progress) -> list[str]:
     result = run_study(study, out / "study", quiet=True, force=force)
     m, st = result.metrics, result.stats
     best = int(np.nanargmin(m["weighted_rms_z"]))
-    stiff = int(np.nanargmin(m["dynamic_load_coefficient_FL"]))
+    harsh = int(np.nanargmax(m["weighted_rms_z"]))
     k, c = result.cases.values[:, 0], result.cases.values[:, 1]
     corr = {name: np.corrcoef(np.c_[k, c, m[name]].T)[2, :2] for name in ("weighted_rms_z", "dynamic_load_coefficient_FL")}
     where = (f"a local Dask cluster of {st.get('workers')} workers ({st['chunks']} chunks)" if st.get("backend") == "dask"
@@ -723,8 +723,13 @@ def _study_section(out: Path, force: bool, progress) -> list[str]:
              "|---|---|---|---|---|",
              f"| most comfortable case | {k[best]:.0f} | {c[best]:.0f} | {m['weighted_rms_z'][best]:.3f} | "
              f"{m['dynamic_load_coefficient_FL'][best]:.3f} |",
-             f"| best road holding | {k[stiff]:.0f} | {c[stiff]:.0f} | {m['weighted_rms_z'][stiff]:.3f} | "
-             f"{m['dynamic_load_coefficient_FL'][stiff]:.3f} |", "",
+             f"| harshest case | {k[harsh]:.0f} | {c[harsh]:.0f} | {m['weighted_rms_z'][harsh]:.3f} | "
+             f"{m['dynamic_load_coefficient_FL'][harsh]:.3f} |", "",
+             ("The most comfortable case is also the kindest to the tyre load (the lowest dynamic load "
+              "coefficient)." if int(np.nanargmin(m["dynamic_load_coefficient_FL"])) == best else
+              "The kindest case to the tyre load (lowest dynamic load coefficient) is another: k_s "
+              f"{k[int(np.nanargmin(m['dynamic_load_coefficient_FL']))]:.0f} N/m, c_s "
+              f"{c[int(np.nanargmin(m['dynamic_load_coefficient_FL']))]:.0f} N s/m."), "",
              "Correlation with k_s, c_s: weighted RMS acceleration "
              f"{corr['weighted_rms_z'][0]:+.2f}, {corr['weighted_rms_z'][1]:+.2f}; dynamic load coefficient "
              f"{corr['dynamic_load_coefficient_FL'][0]:+.2f}, {corr['dynamic_load_coefficient_FL'][1]:+.2f}. "
