@@ -988,8 +988,38 @@ def _is_interrupt(exc: BaseException) -> bool:
     return False
 
 
+def _on_sigint(signum, frame):
+    """Ctrl-C: remember it (see :data:`camber.outputs.INTERRUPTED`), then Python's own behaviour."""
+    from camber.outputs import INTERRUPTED
+
+    INTERRUPTED.set()
+    raise KeyboardInterrupt
+
+
 def main(argv=None) -> int:
     """Run the command line; returns the exit status (0, 2 on bad input, 130 on Ctrl-C)."""
+    import signal
+    import threading
+
+    from camber.outputs import INTERRUPTED
+
+    INTERRUPTED.clear()
+    previous_handler = None
+    if threading.current_thread() is threading.main_thread() and \
+            signal.getsignal(signal.SIGINT) is signal.default_int_handler:     # an ignored Ctrl-C stays ignored
+        previous_handler = signal.signal(signal.SIGINT, _on_sigint)
+    try:
+        code = _main(argv)
+        if INTERRUPTED.is_set() and code != EXIT_INTERRUPTED:      # the interrupt was swallowed on the way
+            print("camber: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
+        return code
+    finally:
+        if previous_handler is not None:
+            signal.signal(signal.SIGINT, previous_handler)
+
+
+def _main(argv=None) -> int:
     try:
         parser = build_parser()
         args = parser.parse_args(argv)

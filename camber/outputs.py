@@ -99,6 +99,12 @@ def check_outputs_free(out: str | Path, names: Iterable[str], force: bool) -> No
         raise CamberError(f"{out / clash[0]}: exists; use --force to overwrite")
 
 
+#: set when the command line's Ctrl-C handler ran (:func:`camber.cli.main`): whatever swallowed the
+#: KeyboardInterrupt (a library converting it into another exception and a caller carrying on),
+#: no output is committed after it and the command still ends as interrupted
+INTERRUPTED = threading.Event()
+
+
 @contextmanager
 def _sigint_deferred():
     """Hold Ctrl-C while the finished outputs are moved into place (a few renames), then deliver it."""
@@ -175,6 +181,8 @@ def output_directory(path: str | Path, names: Iterable[str] = (), force: bool = 
             yield tmp
         except OSError as exc:
             raise CamberError(describe_os_error(exc, tmp, target)) from None
+        if INTERRUPTED.is_set():            # Ctrl-C came and was lost on the way: do not commit
+            raise KeyboardInterrupt
         with _sigint_deferred():
             _commit(tmp, target, force)
     except BaseException:

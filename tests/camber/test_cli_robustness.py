@@ -298,12 +298,14 @@ def test_sigint_during_demo_exits_130_with_one_line_and_no_partial_output(tmp_pa
                 break
             time.sleep(0.1)
         assert len(partial) >= 2, "the demo wrote nothing to interrupt"
+        sent = time.monotonic() - (deadline - 120)
         proc.send_signal(signal.SIGINT)
         stdout, stderr = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert proc.returncode == 130, stderr[-3000:]
+    assert proc.returncode == 130, (f"SIGINT sent {sent:.1f} s after the start, with {len(partial)} files "
+                                    f"written ({sorted(p.name for p in partial)}); stderr: {stderr[-3000:]}")
     assert "Traceback" not in stderr
     errors = [line for line in stderr.splitlines() if not line.startswith("[camber]")]
     assert errors == ["camber: interrupted"]
@@ -450,3 +452,28 @@ def test_interrupted_fit_report_leaves_no_half_report(tmp_path, monkeypatch):
     monkeypatch.setattr(fr, "atomic_write", real)
     fit(data, "mf61", "fy0", start="mf61_example.tir", out=tmp_path / "fitted2.tir", report=tmp_path / "report")
     assert sorted(p.name for p in (tmp_path / "report").iterdir()) == ["fit_fy0.png", "report.md"]
+
+
+def test_a_swallowed_ctrl_c_still_ends_the_command_as_interrupted_and_commits_nothing(tmp_path, monkeypatch, capsys):
+    """A library that turns the KeyboardInterrupt into something its caller ignores must not make
+    Ctrl-C a no-op: the command's outputs are not committed and it exits 130."""
+    import camber.cli as cli
+    from camber.outputs import output_directory
+
+    out = tmp_path / "o"
+
+    def swallowing(args):
+        with output_directory(out, ["a.txt"], False) as work:
+            (work / "a.txt").write_text("half")
+            try:
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(0.5)
+            except KeyboardInterrupt:
+                pass                          # what a careless library might do
+        return 0
+
+    monkeypatch.setattr(cli, "cmd_models", swallowing)
+    assert cli.main(["models"]) == 130
+    assert capsys.readouterr().err.strip().splitlines() == ["camber: interrupted"]
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler      # restored after the command
