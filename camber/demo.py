@@ -30,6 +30,15 @@ DEMO_CLASSIC = "pacejka87_fy"
 DEMO_GEOMETRY = "sedan"
 
 
+def _reraise_interrupt() -> None:
+    """A Ctrl-C that reached us as another exception (CasADi wraps one raised in a Python callback
+    into a RuntimeError) stops the demo instead of being reported as an unavailable section."""
+    from camber.outputs import INTERRUPTED
+
+    if INTERRUPTED.is_set():
+        raise KeyboardInterrupt
+
+
 def _modes(A: np.ndarray) -> list[tuple[float, float, float]]:
     """(modal frequency |lambda|/2pi [Hz], damped frequency Im/2pi [Hz], damping ratio) of each
     oscillatory mode of A, lowest first."""
@@ -67,6 +76,7 @@ def _tyre_section(out: Path, force: bool) -> list[str]:
     try:
         classic = tyre(DEMO_CLASSIC)
     except Exception as exc:  # pragma: no cover - reported, not hidden
+        _reraise_interrupt()
         return lines + ["", f"(classic model '{DEMO_CLASSIC}' unavailable: {exc})", ""]
     lbf, deg = 4.4482216152605, np.pi / 180
     rows = ["", f"**{DEMO_CLASSIC}** (Maalej 1988, Table 3.3 constants, Fy in lb at alpha in deg; the digest's "
@@ -124,6 +134,7 @@ def _fit_section(out: Path, force: bool, progress, final: Path | None = None) ->
     try:
         lines += _classic_fit_lines(out, force)
     except Exception as exc:  # pragma: no cover - reported in the report, not hidden
+        _reraise_interrupt()
         lines += [f"(classic fits unavailable: {exc})", ""]
     return lines
 
