@@ -287,8 +287,12 @@ def test_interrupt_in_process_is_one_line_and_status_130(monkeypatch):
 def test_sigint_during_demo_exits_130_with_one_line_and_no_partial_output(tmp_path):
     out = tmp_path / "demo"
     env = dict(os.environ)
+    # Ctrl-C as in a terminal: the child starts with SIGINT at its default, also when this suite runs
+    # as a background job (where the shell ignores SIGINT and children inherit that, so Python would
+    # ignore it too, as camber rightly does)
     proc = subprocess.Popen(CAMBER + ["demo", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, env=env, cwd=tmp_path)
+                            text=True, env=env, cwd=tmp_path,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 120
         partial = []
@@ -473,7 +477,11 @@ def test_a_swallowed_ctrl_c_still_ends_the_command_as_interrupted_and_commits_no
         return 0
 
     monkeypatch.setattr(cli, "cmd_models", swallowing)
-    assert cli.main(["models"]) == 130
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)    # as in a terminal (see above)
+    try:
+        assert cli.main(["models"]) == 130
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler      # restored after the command
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert capsys.readouterr().err.strip().splitlines() == ["camber: interrupted"]
     assert not out.exists() and list(tmp_path.iterdir()) == []
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler      # restored after the command
