@@ -458,30 +458,34 @@ def test_interrupted_fit_report_leaves_no_half_report(tmp_path, monkeypatch):
     assert sorted(p.name for p in (tmp_path / "report").iterdir()) == ["fit_fy0.png", "report.md"]
 
 
-def test_a_swallowed_ctrl_c_still_ends_the_command_as_interrupted_and_commits_nothing(tmp_path, monkeypatch, capsys):
-    """A library that turns the KeyboardInterrupt into something its caller ignores must not make
-    Ctrl-C a no-op: the command's outputs are not committed and it exits 130."""
-    import camber.cli as cli
-    from camber.outputs import output_directory
-
+def test_a_swallowed_ctrl_c_still_ends_the_command_as_interrupted_and_commits_nothing(tmp_path):
+    """A library that turns the KeyboardInterrupt into something its caller ignores (CasADi wraps one
+    raised in a Python callback into a RuntimeError) must not make Ctrl-C a no-op: the command's
+    outputs are not committed and it exits 130.  Run in a child process with SIGINT at its default
+    (a signal sent to a pytest-xdist worker would interrupt the worker)."""
     out = tmp_path / "o"
+    script = f"""
+import os, signal, sys, time
+import camber.cli as cli
+from camber.outputs import output_directory
 
-    def swallowing(args):
-        with output_directory(out, ["a.txt"], False) as work:
-            (work / "a.txt").write_text("half")
-            try:
-                os.kill(os.getpid(), signal.SIGINT)
-                time.sleep(0.5)
-            except KeyboardInterrupt:
-                pass                          # what a careless library might do
-        return 0
+def swallowing(args):
+    with output_directory({str(out)!r}, ["a.txt"], False) as work:
+        (work / "a.txt").write_text("half")
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(2.0)
+        except KeyboardInterrupt:
+            pass                          # what a careless library might do
+    return 0
 
-    monkeypatch.setattr(cli, "cmd_models", swallowing)
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)    # as in a terminal (see above)
-    try:
-        assert cli.main(["models"]) == 130
-        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler      # restored after the command
-    finally:
-        signal.signal(signal.SIGINT, previous)
-    assert capsys.readouterr().err.strip().splitlines() == ["camber: interrupted"]
+cli.cmd_models = swallowing
+code = cli.main(["models"])
+assert signal.getsignal(signal.SIGINT) is signal.default_int_handler, "handler not restored"
+sys.exit(code)
+"""
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, cwd=tmp_path,
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    assert proc.returncode == 130, proc.stderr[-2000:]
+    assert proc.stderr.strip().splitlines() == ["camber: interrupted"]
     assert not out.exists() and list(tmp_path.iterdir()) == []
